@@ -12,8 +12,10 @@ fires and Ctrl-C does nothing. The only deadline that holds is one kept by anoth
 - :func:`run_with_deadline` runs one function in a forked child with a hard deadline (used by
   ``check-cell``: each device check, RealSense's ``pipeline.start`` included, is bounded).
 
-A round trip through the pipe costs some tens of microseconds per call (measured in
-``tests/hal/test_hal_deadlines.py``; docs/real-cell.md).
+A round trip through the pipe costs some tens of microseconds per call on an idle machine
+(``tests/hal/test_hal_deadlines.py``) and 0.1-0.4 ms when the emulated cell and ur_rtde's
+threads share the two cores (docs/real-cell.md, "Where the step's time goes"), so a driver
+sends what it reads every step as one batch (:func:`call_each`): one round trip a step.
 """
 
 from __future__ import annotations
@@ -65,6 +67,14 @@ def _serve(conn) -> None:  # pragma: no cover - runs in the child process
             elif kind == "call":
                 _, name, method, args = msg
                 conn.send(("ok", getattr(objects[name], method)(*args)))
+            elif kind == "batch":  # every call runs, in order; each one's result or error is sent back
+                results = []
+                for name, method, args in msg[1]:
+                    try:
+                        results.append(("ok", getattr(objects[name], method)(*args)))
+                    except BaseException as exc:  # noqa: BLE001
+                        results.append(("err", (type(exc).__name__, str(exc))))
+                conn.send(("ok", results))
             elif kind == "quit":
                 conn.send(("ok", None))
                 return
@@ -126,6 +136,13 @@ class Host:
     def call(self, name: str, method: str, args: tuple, timeout_s: float = CALL_TIMEOUT_S) -> Any:
         return self._request(("call", name, method, tuple(args)), timeout_s, f"{name}.{method}")
 
+    def batch(self, calls: list[tuple[str, str, tuple]], timeout_s: float = CALL_TIMEOUT_S) -> list[Any]:
+        """Several calls in one round trip, run in order in the child: a list of their results,
+        with a :class:`RemoteError` in the place of a call that raised (returned, not raised)."""
+        what = "+".join(f"{name}.{method}" for name, method, _ in calls)
+        out = self._request(("batch", [(n, m, tuple(a)) for n, m, a in calls]), timeout_s, what)
+        return [value if status == "ok" else RemoteError(f"{value[0]}: {value[1]}") for status, value in out]
+
     def kill(self, reason: str = "closed") -> None:
         """End the child now (it may be stuck in C++); never raises."""
         if not self.dead_reason:
@@ -172,6 +189,27 @@ class Hosted:
 
     def close_host(self) -> None:
         self._host.close()
+
+
+def call_each(calls: list[tuple[Any, str, tuple]]) -> list[Any]:
+    """``[(obj, method, args), ...]`` -> their results in order, with the exception a call
+    raised in its place (returned, not raised: the caller decides in which order to act on
+    them). When every object is :class:`Hosted` by one :class:`Host` this is one round trip
+    through the pipe; otherwise (stand-ins in tests, the library in this process) the calls
+    run here one by one. A dead or stalled child still raises ``HalFault`` at once."""
+    hosts = {id(obj._host): obj._host for obj, _, _ in calls if isinstance(obj, Hosted)}
+    if len(hosts) == 1 and all(isinstance(obj, Hosted) for obj, _, _ in calls):
+        (host,) = hosts.values()
+        return host.batch([(obj._name, method, args) for obj, method, args in calls])
+    out: list[Any] = []
+    for obj, method, args in calls:
+        try:
+            out.append(getattr(obj, method)(*args))
+        except HalFault:
+            raise
+        except Exception as exc:  # noqa: BLE001 - handed back in its place
+            out.append(exc)
+    return out
 
 
 def _run_child(conn, fn: Callable[[], Any]) -> None:  # pragma: no cover - in the child

@@ -29,7 +29,15 @@ import numpy as np
 from ..interface import Arm, HalFault
 from ..types import MotionStatus, Pose
 from .cell import DASHBOARD_PORT, RTDE_PORT, ArmConfig
+from .isolate import call_each
 
+
+
+def _raise_if_error(value: Any) -> Any:
+    """A value from :func:`call_each`: raise the exception a call raised in its place."""
+    if isinstance(value, Exception):
+        raise value
+    return value
 
 
 def _vec(values: Any, n: int, what: str) -> np.ndarray:
@@ -69,6 +77,9 @@ class URArm(Arm):
         self._pose_stamp: Optional[float] = None
         self._target_pose: Optional[Pose] = None
         self._state_time: Optional[float] = None
+        #: the safety-stop reading of step ``_stop_step`` ("" none), for safety_stop_reason()
+        self._stop_reason: Optional[str] = None
+        self._stop_step = -1
         #: (RTDE timestamp, host monotonic time it was first seen), for stream_stalled()
         self._probe: tuple[Optional[float], float] = (None, time.monotonic())
         #: how stops went when ur_rtde could not be used (dashboard fallback), for the logs
@@ -82,7 +93,13 @@ class URArm(Arm):
         except HalFault:
             raise
         except Exception as exc:  # ur_rtde raises RuntimeError on a lost connection
-            self._fail(f"{name} raised {type(exc).__name__}: {exc}")
+            result = exc
+        return self._check_result(name, result)
+
+    def _check_result(self, name: str, result: Any) -> Any:
+        """A control call's result, or the fault it means (raised, or returned False)."""
+        if isinstance(result, Exception):
+            self._fail(f"{name} raised {type(result).__name__}: {result}")
         if result is False:
             self._fail(f"{name} returned False ({self._refusal_reason()})")
         return result
@@ -91,7 +108,7 @@ class URArm(Arm):
         """Why ur_rtde refused: what the robot state says (ur_rtde returns False when the
         control script is not running, on a protective or emergency stop, or on a timeout)."""
         try:
-            stop = self.safety_stop_reason()
+            stop = self._stop_reason_from(self.receive.isEmergencyStopped(), self.receive.isProtectiveStopped())
             if stop:
                 return stop
             if int(self.receive.getRuntimeState()) != 2:  # RuntimeState::PLAYING
@@ -113,77 +130,108 @@ class URArm(Arm):
             self._call("servoStop", self.cfg.stop_decel_mps2)
 
     # state ----------------------------------------------------------------------------
-    def read_state(self, now_s: float) -> None:
+    def read_state(self, now_s: float, pre: Optional[list[Any]] = None) -> None:
+        """Pose, target pose and joints, paired with their package's timestamp. ``pre``: the
+        values of ``_STATE_CALLS`` already read (by ``update``'s batch), in that order."""
         r = self.receive
+        if pre is None:
+            pre = call_each([(r, m, ()) for m in self._STATE_CALLS])
+        stamp, pose, after, target, q = (_raise_if_error(v) for v in pre)
+        stamp, after = float(stamp), float(after)
         # ur_rtde's getters each read the newest package: a package arriving between two of
         # them would pair a pose with another package's timestamp, so the pose is re-read
         # when the timestamp moved meanwhile (the safety layer measures speed on the pair)
-        stamp = float(r.getTimestamp())
         for _ in range(3):
-            self._pose = Pose.from_xyz_rotvec(_vec(r.getActualTCPPose(), 6, "TCP pose"))
-            after = float(r.getTimestamp())
             if after == stamp:
                 break
             stamp = after
+            pose = r.getActualTCPPose()
+            after = float(r.getTimestamp())
+        self._pose = Pose.from_xyz_rotvec(_vec(pose, 6, "TCP pose"))
         self._pose_stamp = stamp
-        self._target_pose = Pose.from_xyz_rotvec(_vec(r.getTargetTCPPose(), 6, "target TCP pose"))
-        self._q = _vec(r.getActualQ(), 6, "joint positions")
+        self._target_pose = Pose.from_xyz_rotvec(_vec(target, 6, "target TCP pose"))
+        self._q = _vec(q, 6, "joint positions")
         if self._timestamp is None or stamp > self._timestamp:
             self._timestamp = stamp
             self._state_time = now_s
             self._probe = (stamp, time.monotonic())
 
-    def safety_stop_reason(self) -> str:
-        """"" or why the controller stopped the arm (read by the safety layer each step)."""
-        if self.receive.isEmergencyStopped():
+    #: the state ``read_state`` reads, in this order (the timestamp twice, around the pose)
+    _STATE_CALLS = ("getTimestamp", "getActualTCPPose", "getTimestamp", "getTargetTCPPose", "getActualQ")
+
+    @staticmethod
+    def _stop_reason_from(emergency: Any, protective: Any) -> str:
+        if _raise_if_error(emergency):
             return ("emergency stop on the UR controller: release it and restart the program on "
                     "the pendant; this driver never resets it")
-        if self.receive.isProtectiveStopped():
+        if _raise_if_error(protective):
             return ("protective stop on the UR controller: clear it on the teach pendant after "
                     "checking the cell; this driver never unlocks it")
         return ""
 
+    def safety_stop_reason(self) -> str:
+        """"" or why the controller stopped the arm (read by the safety layer each step: right
+        after ``update`` it is the reading ``update`` took in this step's batch)."""
+        if self._stop_step == self._step and self._stop_reason is not None:
+            return self._stop_reason
+        return self._stop_reason_from(*call_each([(self.receive, "isEmergencyStopped", ()),
+                                                  (self.receive, "isProtectiveStopped", ())]))
+
     def update(self, now_s: float) -> None:
-        """One step: health checks, fresh state, motion progress."""
+        """One step: health checks, fresh state, motion progress. Everything is read in one
+        batch (one round trip when ur_rtde runs in its child process: hal/real/isolate.py),
+        then acted on in order: connection, safety stop, watchdog kick, state, motion."""
         self._now = now_s
         self._step += 1
-        for side, iface in (("receive", self.receive), ("control", self.control)):
-            try:
-                connected = iface.isConnected()
-            except Exception as exc:  # noqa: BLE001
-                connected = False
-                detail = f": {exc}"
-            else:
-                detail = ""
-            if not connected:
+        r, c = self.receive, self.control
+        calls: list[tuple[Any, str, tuple]] = [(r, "isConnected", ()), (c, "isConnected", ()),
+                                               (r, "isEmergencyStopped", ()), (r, "isProtectiveStopped", ())]
+        kick = self.cfg.watchdog_hz is not None
+        if kick:
+            calls.append((c, "kickWatchdog", ()))
+        movel = self._mode == "movel"
+        if movel:  # read before the pose: a move seen finished is then compared with a pose after its end
+            calls.append((c, "getAsyncOperationProgress", ()))
+        calls += [(r, m, ()) for m in self._STATE_CALLS]
+        values = call_each(calls)
+        for side, connected in (("receive", values[0]), ("control", values[1])):
+            detail = f": {connected}" if isinstance(connected, Exception) else ""
+            if detail or not connected:
                 self._status = MotionStatus.FAILED
                 self._error = f"RTDE {side} interface to {self.where} disconnected{detail}"
                 raise HalFault("arm", self._error)
-        reason = self.safety_stop_reason()
+        self._stop_reason, self._stop_step = None, -1
+        reason = self._stop_reason_from(values[2], values[3])
+        self._stop_reason, self._stop_step = reason, self._step
         if reason:
             self._status = MotionStatus.FAILED if self._status == MotionStatus.MOVING else self._status
             self._error = reason
             self._mode = "idle"
             raise HalFault("arm", reason)
-        if self.cfg.watchdog_hz is not None:
-            self._call("kickWatchdog")
-        self.read_state(now_s)
+        i = 4
+        if kick:
+            self._check_result("kickWatchdog", values[i])
+            i += 1
+        progress = None
+        if movel:
+            progress = int(_raise_if_error(values[i]))
+            i += 1
+        self.read_state(now_s, values[i:])
         if self._state_time is not None and now_s - self._state_time > self.cfg.stale_after_s:
             self._status = MotionStatus.FAILED
             self._error = (f"RTDE timestamp from {self.where} stuck at {self._timestamp:.3f} s for "
                            f"{now_s - self._state_time:.3f} s (> {self.cfg.stale_after_s:g} s): "
                            f"connection lost or controller stalled")
             raise HalFault("arm", self._error)
-        if self._mode == "movel":
-            self._update_movel(now_s)
+        if self._mode == "movel" and progress is not None:
+            self._update_movel(now_s, progress)
         elif self._mode == "servo":
             if self._step - self._last_servo_step >= 1 and self._status == MotionStatus.MOVING:
                 self._status = MotionStatus.SUCCEEDED
             if (self._step - self._last_servo_step) * self.period_s > 0.05:
                 self._leave_servo()  # streaming paused: end servo mode cleanly
 
-    def _update_movel(self, now_s: float) -> None:
-        progress = int(self.control.getAsyncOperationProgress())
+    def _update_movel(self, now_s: float, progress: int) -> None:
         if progress >= 0:
             self._seen_running = True
             return

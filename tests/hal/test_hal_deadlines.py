@@ -18,7 +18,7 @@ import pytest
 
 from gil_blocker import BlockingRealSense, hold_gil
 from hal.interface import HalFault
-from hal.real.isolate import Host, RemoteError, run_with_deadline
+from hal.real.isolate import Host, RemoteError, call_each, run_with_deadline
 from hal_fakes import FakeRealSense
 
 HERE = Path(__file__).resolve().parent
@@ -71,6 +71,77 @@ def test_hosted_call_deadline_and_errors():
         with pytest.raises(HalFault, match=r"thing.block did not return within 0.5 s"):
             host.call("thing", "block", (30,), timeout_s=0.5)
         assert time.monotonic() - t0 < 2.5
+    finally:
+        host.close()
+
+
+def _count_round_trips(host):
+    sent = []
+    request = host._request
+
+    def counting(msg, timeout_s, what):
+        sent.append(msg[0])
+        return request(msg, timeout_s, what)
+
+    host._request = counting
+    return sent
+
+
+def test_batch_runs_in_order_with_each_error_in_its_place_in_one_round_trip():
+    host = Host("arm", "127.0.0.1:30004", extra_path=(str(HERE),))
+    try:
+        a = host.create("a", "gil_blocker", "Blocking", (0,), timeout_s=20.0)
+        b = host.create("b", "gil_blocker", "Blocking", (0,), timeout_s=20.0)
+        sent = _count_round_trips(host)
+        out = call_each([(a, "echo", (1,)), (a, "no_such_method", ()), (b, "echo", ("b",))])
+        assert sent == ["batch"]
+        assert out[0] == 1 and out[2] == "b"
+        assert isinstance(out[1], RemoteError) and "AttributeError" in str(out[1])
+        # a plain object among them: called here one by one, errors still returned in place
+        out = call_each([(a, "echo", (2,)), ([], "no_such_method", ())])
+        assert out[0] == 2 and isinstance(out[1], AttributeError)
+        with pytest.raises(HalFault, match="a.echo\\+b.block did not return within 0.5 s"):
+            host.batch([("a", "echo", (3,)), ("b", "block", (30,))], timeout_s=0.5)
+    finally:
+        host.close()
+
+
+def test_the_ur_driver_reads_a_step_in_one_round_trip_over_the_pipe():
+    """URArm over ur_rtde stand-ins in a Host child, as connect_ur runs the real library:
+    each step's health checks and state are one round trip (they were 10-11, and the safety
+    layer's stop-flag reading two more: 3-5 ms a step on the rehearsal cell, docs/real-cell.md)."""
+    from hal.real.cell import ArmConfig
+    from hal.real.ur import URArm
+    from hal.types import MotionStatus, Pose
+
+    host = Host("arm", "127.0.0.1:30004", extra_path=(str(HERE),))
+    try:
+        receive = host.create("receive", "hosted_ur", "Receive", ("127.0.0.1", -1.0), timeout_s=20.0)
+        control = host.create("control", "hosted_ur", "Control", ("127.0.0.1", -1.0), timeout_s=20.0)
+        arm = URArm(control, receive, ArmConfig(host="127.0.0.1", watchdog_hz=2.0), period_s=0.002)
+        sent = _count_round_trips(host)
+        now = 0.0
+        for _ in range(5):
+            host.call("receive", "tick", ())
+            now += 0.002
+            del sent[:]
+            arm.update(now)
+            assert sent == ["batch"]
+            assert arm.safety_stop_reason() == ""  # the step's reading: no further round trip
+            assert sent == ["batch"]
+        assert arm.state_stamp_s() == pytest.approx(100.01)
+        assert host.call("control", "__getattribute__", ("kicks",)) == 5
+        target = Pose.from_xyz_rotvec([0.4, 0.0, 0.25, 3.141592653589793, 0.0, 0.0])
+        arm.move_linear(target, 0.01, 0.5)
+        host.call("receive", "tick", ())
+        del sent[:]
+        arm.update(now + 0.002)  # moving: the progress joins the same batch
+        assert sent == ["batch"] and arm.motion_status() == MotionStatus.MOVING
+        host.call("receive", "__setattr__", ("protective", True))
+        host.call("receive", "tick", ())
+        with pytest.raises(HalFault, match="protective stop"):
+            arm.update(now + 0.004)
+        assert arm.safety_stop_reason().startswith("protective stop")
     finally:
         host.close()
 
