@@ -115,6 +115,9 @@ class McapLog:
         self._writer = Writer(self._file, compression=CompressionType.ZSTD)
         self._writer.start(profile="", library=f"bt-assembly {software_version()}")
         self._channels = {}
+        # one encoder for every message: json.dumps(..., default=...) builds a new one per call,
+        # twice a control period (same output: json.dumps's own defaults)
+        self._encoder = json.JSONEncoder(default=_jsonable)
         for topic, schema in TOPICS.items():
             sid = self._writer.register_schema(name=schema, encoding="jsonschema",
                                                data=json.dumps(SCHEMAS[schema]).encode())
@@ -128,7 +131,7 @@ class McapLog:
             return
         ns = max(int(round(t_s * 1e9)), 0)
         self._writer.add_message(channel_id=self._channels[topic], log_time=ns, publish_time=ns,
-                                 data=json.dumps(message, default=_jsonable).encode())
+                                 data=self._encoder.encode(message).encode())
 
     def tick(self, t_s: float, wrench, pose_xyz_rotvec, gripper_m: float, running: str) -> None:
         ts = _time(t_s)

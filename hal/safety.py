@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import Any, Mapping, Optional
+from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
@@ -125,11 +125,13 @@ class SafetyLimits:
         hi = ", ".join(f"{v:.3f}" for v in self.workspace_max_m)
         return f"[{lo}]..[{hi}] m"
 
-    def outside_box(self, position: np.ndarray) -> bool:
-        p = np.asarray(position, dtype=float)
-        if not np.all(np.isfinite(p)):
+    def outside_box(self, position: Sequence[float]) -> bool:
+        """Outside the workspace box, or not finite (on floats: it runs every period)."""
+        x, y, z = (float(v) for v in position)
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
             return True
-        return bool(np.any(p < np.array(self.workspace_min_m)) or np.any(p > np.array(self.workspace_max_m)))
+        (x0, y0, z0), (x1, y1, z1) = self.workspace_min_m, self.workspace_max_m
+        return not (x0 <= x <= x1 and y0 <= y <= y1 and z0 <= z <= z1)
 
 
 def _xyz(p: np.ndarray) -> str:
@@ -400,6 +402,7 @@ class SafetyLayer(HAL):
         self.name = f"{getattr(inner, 'name', 'hal')}+safety"
         #: the layer's own raw-wrench reference (taken at its first step; never re-taken)
         self.raw_reference: Optional[np.ndarray] = None
+        self._raw_ref: tuple[float, ...] = (0.0,) * 6  # raw_reference as floats
         self._positions: deque = deque(maxlen=SPEED_WINDOW + 1)
         self._inside_once = False
 
@@ -442,9 +445,13 @@ class SafetyLayer(HAL):
         if reason:
             self._trip(reason, device="arm")
 
+        # plain Python floats on the six- and three-vectors: this runs every 2 ms period and was
+        # a fifth of a simulated trial's CPU in numpy calls (py-spy, docs/sim-cell.md "Per-period Python")
         w = self.inner.ft.wrench()
-        f = float(np.linalg.norm(w.force))
-        t = float(np.linalg.norm(w.torque))
+        fx, fy, fz = w.force.tolist()
+        tx, ty, tz = w.torque.tolist()
+        f = math.sqrt(fx * fx + fy * fy + fz * fz)
+        t = math.sqrt(tx * tx + ty * ty + tz * tz)
         if not f <= lim.max_force_n:
             self._trip(f"|F| = {f:.1f} N on the wrist sensor exceeds max_force_n {lim.max_force_n:g} N "
                        f"({w}); arm stopped")
@@ -452,12 +459,14 @@ class SafetyLayer(HAL):
             self._trip(f"|T| = {t:.2f} Nm on the wrist sensor exceeds max_torque_nm "
                        f"{lim.max_torque_nm:g} Nm ({w}); arm stopped")
         raw = self.inner.ft.raw_wrench()
-        raw_arr = np.concatenate([np.asarray(raw.force, dtype=float), np.asarray(raw.torque, dtype=float)])
-        if self.raw_reference is None and np.all(np.isfinite(raw_arr)):
-            self.raw_reference = raw_arr.copy()
-        ref = self.raw_reference if self.raw_reference is not None else np.zeros(6)
-        rf = float(np.linalg.norm(raw_arr[:3] - ref[:3]))
-        rt = float(np.linalg.norm(raw_arr[3:] - ref[3:]))
+        raw_vals = [float(v) for v in raw.force] + [float(v) for v in raw.torque]
+        if self.raw_reference is None and all(math.isfinite(v) for v in raw_vals):
+            self.raw_reference = np.array(raw_vals)
+            self._raw_ref = tuple(raw_vals)
+        ref = self._raw_ref if self.raw_reference is not None else (0.0,) * 6
+        d = [v - r for v, r in zip(raw_vals, ref)]
+        rf = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        rt = math.sqrt(d[3] * d[3] + d[4] * d[4] + d[5] * d[5])
         if not rf <= lim.max_raw_force_n:
             self._trip(f"|F| = {rf:.1f} N on the raw (unbiased) wrist reading, relative to the reading at the "
                        f"start of the run, exceeds max_raw_force_n {lim.max_raw_force_n:g} N; arm stopped")
@@ -472,8 +481,8 @@ class SafetyLayer(HAL):
                            f"before t={now:.3f} s, more than stale_after_s {lim.stale_after_s:g} s; "
                            f"arm stopped")
 
-        pos = np.asarray(self.inner.arm.tcp_pose().position, dtype=float)
-        if not np.all(np.isfinite(pos)):
+        pos = [float(v) for v in self.inner.arm.tcp_pose().position]
+        if not all(math.isfinite(v) for v in pos):
             self._trip(f"the arm reports a TCP position that is not finite ({_xyz(pos)}); arm stopped")
         if lim.outside_box(pos):
             if self._inside_once:  # a TCP that starts outside is refused by every move instead
@@ -482,13 +491,13 @@ class SafetyLayer(HAL):
             self._inside_once = True
         self._check_measured_speed(pos, now)
 
-    def _check_measured_speed(self, pos: np.ndarray, now: float) -> None:
+    def _check_measured_speed(self, pos: list[float], now: float) -> None:
         """The TCP's displacement over the last SPEED_WINDOW states, over the time between them
         on the controller's clock when the arm has one (``Arm.state_stamp_s``: a UR's RTDE
         timestamp), else on HAL time (the simulated cell's HAL time is its simulated time).
         Host time would not do on a real cell: when a state is read jitters by milliseconds
         (a late step, a ur_rtde handshake), which made 0.25 m/s moves read up to 0.39 m/s
-        over 20 ms on the rehearsal cell."""
+        over 20 ms on the rehearsal cell. ``pos``: the TCP position, three floats."""
         lim = self.limits
         stamp = _finite_number(getattr(self.inner.arm, "state_stamp_s", lambda: None)())
         t = now if stamp is None else stamp
@@ -503,7 +512,8 @@ class SafetyLayer(HAL):
             if stamp is None:
                 # HAL time: at least the window's periods (a host clock's late steps stretch it)
                 span = max(SPEED_WINDOW * self._checker.period_s, span)
-            speed = float(np.linalg.norm(pos - p0)) / span
+            dx, dy, dz = pos[0] - p0[0], pos[1] - p0[1], pos[2] - p0[2]
+            speed = math.sqrt(dx * dx + dy * dy + dz * dz) / span
             cap = lim.max_speed_mps * MEASURED_SPEED_FACTOR + MEASURED_SPEED_NOISE_MPS
             if speed > cap:
                 clock = "controller" if stamp is not None else "HAL"

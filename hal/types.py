@@ -18,6 +18,7 @@ Conventions (the same as UR's and the HEX-E's, so real and simulated cells agree
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 from typing import Optional, Sequence
 
@@ -49,23 +50,37 @@ def rotvec_to_matrix(rotvec: Sequence[float]) -> np.ndarray:
 
 def matrix_to_rotvec(mat: np.ndarray) -> np.ndarray:
     """Rotation vector (angle in [0, pi]) of a rotation matrix; exact near 0 and near pi."""
-    m = np.asarray(mat, dtype=float)
-    vee = 0.5 * np.array([m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]])  # sin(theta) * axis
-    cos_t = float(np.clip((np.trace(m) - 1.0) / 2.0, -1.0, 1.0))
-    sin_t = float(np.linalg.norm(vee))
-    theta = float(np.arctan2(sin_t, cos_t))
+    return np.array(_rotvec_floats(mat))
+
+
+def _rotvec_floats(mat: np.ndarray) -> list[float]:
+    """``matrix_to_rotvec`` on Python floats (it runs for every recorded period: in numpy it
+    was a tenth of a recorded trial's CPU). The same operations in the same order as the
+    numpy form it replaced (tests/test_types.py keeps that form and compares)."""
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = np.asarray(mat, dtype=float).tolist()
+    vx, vy, vz = 0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01)  # sin(theta) * axis
+    cos_t = min(max((m00 + m11 + m22 - 1.0) / 2.0, -1.0), 1.0)
+    sin_t = math.sqrt(vx * vx + vy * vy + vz * vz)
+    theta = math.atan2(sin_t, cos_t)
     if theta < 1e-6:
-        return vee  # sin(theta) ~ theta
-    if np.pi - theta > 1e-3:
-        return vee * (theta / sin_t)
+        return [vx, vy, vz]  # sin(theta) ~ theta
+    if math.pi - theta > 1e-3:
+        k = theta / sin_t
+        return [vx * k, vy * k, vz * k]
     # near pi the skew part vanishes: the axis comes from the symmetric part (1 - cos) k k^T
-    sym = 0.5 * (m + m.T) - cos_t * np.eye(3)
-    i = int(np.argmax(np.diag(sym)))
-    axis = sym[:, i] / np.sqrt(max(sym[i, i], 1e-300) * (1.0 - cos_t))
-    axis /= np.linalg.norm(axis)
-    if float(axis @ vee) < 0.0:
-        axis = -axis
-    return axis * theta
+    d = (m00 - cos_t, m11 - cos_t, m22 - cos_t)
+    i = 0 if d[0] >= d[1] and d[0] >= d[2] else (1 if d[1] >= d[2] else 2)
+    z = cos_t * 0.0  # the numpy form subtracted cos_t * eye(3) off the diagonal too (the sign of a zero)
+    column = ((d[0], 0.5 * (m10 + m01) - z, 0.5 * (m20 + m02) - z),
+              (0.5 * (m01 + m10) - z, d[1], 0.5 * (m21 + m12) - z),
+              (0.5 * (m02 + m20) - z, 0.5 * (m12 + m21) - z, d[2]))[i]
+    scale = math.sqrt(max(d[i], 1e-300) * (1.0 - cos_t))
+    ax, ay, az = column[0] / scale, column[1] / scale, column[2] / scale
+    n = math.sqrt(ax * ax + ay * ay + az * az)
+    ax, ay, az = ax / n, ay / n, az / n
+    if ax * vx + ay * vy + az * vz < 0.0:
+        ax, ay, az = -ax, -ay, -az
+    return [ax * theta, ay * theta, az * theta]
 
 
 def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
@@ -123,7 +138,7 @@ class Pose:
         return matrix_to_rotvec(self.rotation)
 
     def as_xyz_rotvec(self) -> list[float]:
-        return [float(v) for v in np.concatenate([self.position, self.rotvec])]
+        return self.position.tolist() + _rotvec_floats(self.rotation)
 
     def matrix(self) -> np.ndarray:
         mat = np.eye(4)
@@ -177,7 +192,11 @@ class Wrench:
     @staticmethod
     def from_array(values: Sequence[float]) -> "Wrench":
         arr = _as_vec(values, 6, "wrench [fx, fy, fz, tx, ty, tz]")
-        return Wrench(arr[:3], arr[3:])
+        # checked once as six numbers: its halves need no second check (every period, per sensor)
+        w = object.__new__(Wrench)
+        object.__setattr__(w, "force", arr[:3])
+        object.__setattr__(w, "torque", arr[3:])
+        return w
 
     def as_array(self) -> np.ndarray:
         return np.concatenate([self.force, self.torque])

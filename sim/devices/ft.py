@@ -44,6 +44,7 @@ class SimForceTorque(ForceTorqueSensor):
         self._filtered = self.true.copy()
         self._bias = np.zeros(6)
         self._wrench = None  # this period's output, built when first asked for
+        self._raw = None  # and its raw (unbiased) reading
         self._measure()
 
     def _read_true(self) -> np.ndarray:
@@ -71,6 +72,7 @@ class SimForceTorque(ForceTorqueSensor):
         # standard_normal(6) draws the same numbers from the stream as normal(0.0, 1.0, 6)
         self._noisy = self._filtered + self._rng.standard_normal(6) * self._sigma
         self._wrench = None
+        self._raw = None
 
     def _sample(self) -> None:
         self.true = self._acc / max(self._n, 1)
@@ -87,7 +89,9 @@ class SimForceTorque(ForceTorqueSensor):
         return self._wrench
 
     def raw_wrench(self) -> Wrench:
-        return Wrench.from_array(np.round(self._noisy / self._res) * self._res)
+        if self._raw is None:  # one per period, as wrench() (the safety layer reads it every period)
+            self._raw = Wrench.from_array(np.round(self._noisy / self._res) * self._res)
+        return self._raw
 
     def true_wrench(self) -> Wrench:
         """Noise-free, unfiltered, unbiased period average (extra, for tests)."""

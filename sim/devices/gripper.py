@@ -27,6 +27,7 @@ class SimGripper(Gripper):
         m = sc.model
         self._cfg = sc.cell["gripper"]
         self._qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in sc.hand.finger_joints])
+        self._qadr_list = [int(i) for i in self._qadr]  # for width_m(), read every period
         self._vadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in sc.hand.finger_joints])
         self._act = np.array([m.actuator(n).id for n in sc.hand.finger_actuators])
         self._max = float(self._cfg["max_width_m"])
@@ -42,7 +43,12 @@ class SimGripper(Gripper):
         self._model.actuator_forcerange[self._act] = [-force_n, force_n]
 
     def width_m(self) -> float:
-        return float(np.sum(self._data.qpos[self._qadr]))
+        q = self._data.qpos
+        first, *rest = self._qadr_list
+        total = float(q[first])
+        for i in rest:  # the fingers' slides added in order, as np.sum did
+            total += float(q[i])
+        return total
 
     def max_width_m(self) -> float:
         return self._max
