@@ -86,6 +86,7 @@ class Until(py_trees.composites.Composite):
             for child in self.children:
                 if child.status != Status.INVALID:
                     child.stop(Status.INVALID)
+            self.feedback_message = ""
             self.initialise()
         for node in self.guard.tick():
             yield node
@@ -103,6 +104,8 @@ class Until(py_trees.composites.Composite):
             yield node
         if self.action.status == Status.SUCCESS:
             record_end(self.ctx, self._outcomes, path, "completed")
+            if self.on_complete == Status.FAILURE:
+                self.feedback_message = f"'{self.action.name}' completed without '{self.guard.name}' tripping"
             self.stop(self.on_complete)
         elif self.action.status == Status.FAILURE:
             record_end(self.ctx, self._outcomes, path, "failed")

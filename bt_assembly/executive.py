@@ -224,11 +224,28 @@ class Executive:
             pass
 
     def _failure_reason(self) -> str:
-        """The deepest failed node's path and feedback."""
-        failed = [n for n in self.bt.root.iterate() if n.status == Status.FAILURE and not n.children]
-        if not failed:
-            failed = [n for n in self.bt.root.iterate() if n.status == Status.FAILURE]
-        node = failed[-1] if failed else self.bt.root
+        """The node that made the tree fail, and its feedback.
+
+        Followed down from the root through the failed children (the last failed child of each:
+        the one a sequence stopped on, the last a fallback or a retry tried), the deepest node
+        on that path that says why. A guarded action that failed in a phase of its own is not
+        followed into its guard, which may have tripped earlier and ended that phase normally.
+        ("The last failed leaf", as before, named a guard that had tripped and ended its
+        ``until`` normally instead of the node that failed later: a nut trial's failed Thread
+        was reported as its push's ``seated`` guard, in runs of trees/nut.yaml.)"""
+        from .control import GuardedAction
+
+        node, said = self.bt.root, None
+        while True:
+            if node.feedback_message:
+                said = node
+                if isinstance(node, GuardedAction):
+                    break
+            failed = [c for c in node.children if c.status == Status.FAILURE]
+            if not failed:
+                break
+            node = failed[-1]
+        node = said or node
         return f"{self.path_of(node)} failed: {node.feedback_message or 'no message'}"
 
 

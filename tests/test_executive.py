@@ -101,3 +101,45 @@ def test_same_tree_same_hal_same_trace(write_tree):
         result = ex.run()
         traces.append((result.ticks, [(round(t, 6), k) for t, k, _ in hal.arm.commands], hal.arm.pose.as_xyz_rotvec()))
     assert traces[0] == traces[1]
+
+
+TRIP_THEN_FAIL = """
+tree: t
+root:
+  sequence:
+    - until:
+        name: touch
+        guard: {MaxDownForce: {name: contact, limit_n: -1.0}}
+        do: {MoveRel: {delta_m: [0, 0, -0.05], speed_mps: 0.01}}
+    - until:
+        name: lift
+        on_complete: failure
+        guard: {MaxDownForce: {name: still_pressing, limit_n: -50.0}}
+        do: {MoveRel: {delta_m: [0, 0, 0.002], speed_mps: 0.01}}
+"""
+
+
+def test_the_failure_names_the_node_that_failed_not_an_earlier_tripped_guard(write_tree):
+    """A guard that tripped and ended its `until` normally keeps its FAILURE status; the run's
+    message must name what failed afterwards (a nut trial's failed Thread was once reported as
+    its push's tripped `seated` guard)."""
+    from helpers import run_yaml
+    from scripted_hal import spring_surface
+
+    hal = ScriptedHAL(wrench_fn=spring_surface(z_surface=0.29, stiffness_npm=2000.0))
+    result, ex, tree = run_yaml(write_tree(TRIP_THEN_FAIL), hal)
+    assert result.outcome == "failure"
+    assert [e["guard"] for e in result.events if e["kind"] == "guard"] == ["t/touch/contact"]
+    assert result.message.startswith("t/lift failed: 'move_rel' completed without 'still_pressing' tripping"), \
+        result.message
+
+
+def test_a_guard_that_fails_its_until_is_named(write_tree):
+    tree = TRIP_THEN_FAIL.replace("name: touch\n", "name: touch\n        on_trip: failure\n")
+    from helpers import run_yaml
+    from scripted_hal import spring_surface
+
+    hal = ScriptedHAL(wrench_fn=spring_surface(z_surface=0.29, stiffness_npm=2000.0))
+    result, ex, _ = run_yaml(write_tree(tree), hal)
+    assert result.outcome == "failure"
+    assert result.message.startswith("t/touch/contact failed: Fz "), result.message
