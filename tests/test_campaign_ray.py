@@ -64,9 +64,26 @@ def _start_head(temp: Path, port: int):
     return None, "no 'Ray runtime started' within 180 s"
 
 
+def _cluster_token(temp: Path) -> Path:
+    """A token of the test cluster's own. Ray 2.61 turns token authentication on for every
+    cluster (RAY_AUTH_MODE=token by default), and `ray start --head` refuses to start without
+    a token (only ray.init() makes one itself, in ~/.ray/auth_token): on a fresh machine the
+    head failed with "Token authentication is enabled but no authentication token was found".
+    The head and every client of it (this process and the `trials` subprocesses) read it through
+    RAY_AUTH_TOKEN_PATH; authentication stays on."""
+    import secrets
+
+    path = temp / "auth_token"
+    path.write_text(secrets.token_hex(32))  # as `ray get-auth-token --generate` makes one
+    path.chmod(0o600)
+    return path
+
+
 @pytest.fixture(scope="module")
 def ray_head():
     temp = Path(tempfile.mkdtemp(prefix="btray"))  # short: Ray's socket paths must fit 107 bytes
+    saved = os.environ.get("RAY_AUTH_TOKEN_PATH")
+    os.environ["RAY_AUTH_TOKEN_PATH"] = str(_cluster_token(temp))
     why = []
     for _attempt in range(3):
         port = _free_port()
@@ -75,6 +92,7 @@ def ray_head():
             break
         why.append(err)
     else:
+        _restore_env("RAY_AUTH_TOKEN_PATH", saved)
         pytest.fail("the Ray head did not start in 3 attempts: " + " | ".join(why))
     yield f"127.0.0.1:{port}"
     head.send_signal(signal.SIGTERM)
@@ -83,7 +101,15 @@ def ray_head():
     except subprocess.TimeoutExpired:
         head.kill()
         head.wait()
+    _restore_env("RAY_AUTH_TOKEN_PATH", saved)
     shutil.rmtree(temp, ignore_errors=True)
+
+
+def _restore_env(name: str, value) -> None:
+    if value is None:
+        os.environ.pop(name, None)
+    else:
+        os.environ[name] = value
 
 
 def _listeners_of(pids: set[int]) -> list[str]:
