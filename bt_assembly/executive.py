@@ -26,6 +26,7 @@ from hal.interface import HAL, HalFault
 
 from .behaviour import Context, Event
 from .builder import BuiltTree
+from .control import GuardedAction
 from .script import ScriptError
 
 EXIT_SUCCESS, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_FAULT, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
@@ -233,8 +234,6 @@ class Executive:
         ("The last failed leaf", as before, named a guard that had tripped and ended its
         ``until`` normally instead of the node that failed later: a nut trial's failed Thread
         was reported as its push's ``seated`` guard, in runs of trees/nut.yaml.)"""
-        from .control import GuardedAction
-
         node, said = self.bt.root, None
         while True:
             if node.feedback_message:

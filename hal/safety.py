@@ -402,7 +402,7 @@ class SafetyLayer(HAL):
         self.name = f"{getattr(inner, 'name', 'hal')}+safety"
         #: the layer's own raw-wrench reference (taken at its first step; never re-taken)
         self.raw_reference: Optional[np.ndarray] = None
-        self._raw_ref: tuple[float, ...] = (0.0,) * 6  # raw_reference as floats
+        self._raw_ref: tuple[float, ...] = (0.0,) * 6  # raw_reference as floats (zeros until taken)
         self._positions: deque = deque(maxlen=SPEED_WINDOW + 1)
         self._inside_once = False
 
@@ -446,7 +446,7 @@ class SafetyLayer(HAL):
             self._trip(reason, device="arm")
 
         # plain Python floats on the six- and three-vectors: this runs every 2 ms period and was
-        # a fifth of a simulated trial's CPU in numpy calls (py-spy, docs/sim-cell.md "Per-period Python")
+        # 8 % of a recorded nut trial's samples in numpy calls, now 4.5 % (docs/sim-cell.md "Per-period Python")
         w = self.inner.ft.wrench()
         fx, fy, fz = w.force.tolist()
         tx, ty, tz = w.torque.tolist()
@@ -463,8 +463,7 @@ class SafetyLayer(HAL):
         if self.raw_reference is None and all(math.isfinite(v) for v in raw_vals):
             self.raw_reference = np.array(raw_vals)
             self._raw_ref = tuple(raw_vals)
-        ref = self._raw_ref if self.raw_reference is not None else (0.0,) * 6
-        d = [v - r for v, r in zip(raw_vals, ref)]
+        d = [v - r for v, r in zip(raw_vals, self._raw_ref)]
         rf = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
         rt = math.sqrt(d[3] * d[3] + d[4] * d[4] + d[5] * d[5])
         if not rf <= lim.max_raw_force_n:

@@ -77,9 +77,9 @@ class URArm(Arm):
         self._pose_stamp: Optional[float] = None
         self._target_pose: Optional[Pose] = None
         self._state_time: Optional[float] = None
-        #: the safety-stop reading of step ``_stop_step`` ("" none), for safety_stop_reason()
-        self._stop_reason: Optional[str] = None
-        self._stop_step = -1
+        #: (step, reason): the safety-stop reading ``update`` took in that step ("" none),
+        #: for safety_stop_reason()
+        self._stop_read: tuple[int, str] = (-1, "")
         #: (RTDE timestamp, host monotonic time it was first seen), for stream_stalled()
         self._probe: tuple[Optional[float], float] = (None, time.monotonic())
         #: how stops went when ur_rtde could not be used (dashboard fallback), for the logs
@@ -172,8 +172,9 @@ class URArm(Arm):
     def safety_stop_reason(self) -> str:
         """"" or why the controller stopped the arm (read by the safety layer each step: right
         after ``update`` it is the reading ``update`` took in this step's batch)."""
-        if self._stop_step == self._step and self._stop_reason is not None:
-            return self._stop_reason
+        step, reason = self._stop_read
+        if step == self._step:
+            return reason
         return self._stop_reason_from(*call_each([(self.receive, "isEmergencyStopped", ()),
                                                   (self.receive, "isProtectiveStopped", ())]))
 
@@ -200,9 +201,8 @@ class URArm(Arm):
                 self._status = MotionStatus.FAILED
                 self._error = f"RTDE {side} interface to {self.where} disconnected{detail}"
                 raise HalFault("arm", self._error)
-        self._stop_reason, self._stop_step = None, -1
-        reason = self._stop_reason_from(values[2], values[3])
-        self._stop_reason, self._stop_step = reason, self._step
+        reason = self._stop_reason_from(values[2], values[3])  # raises if a read failed: nothing cached
+        self._stop_read = (self._step, reason)
         if reason:
             self._status = MotionStatus.FAILED if self._status == MotionStatus.MOVING else self._status
             self._error = reason
