@@ -169,3 +169,18 @@ def test_touch_hold_slow_press_keeps_its_force(capsys):
     row = [line for line in out.splitlines() if line.startswith("| 20 | 0.7 |")]
     cells = [c.strip() for c in row[0].strip("|").split("|")]
     assert float(cells[4]) < -1.5 and cells[5] == "1/1", row
+
+
+def test_profile_shares_attributes_each_sample_to_its_deepest_part(tmp_path, capsys):
+    """benchmarks/"profile_shares.py" on a hand-made py-spy raw profile."""
+    prof = tmp_path / "prof.txt"
+    prof.write_text("main (bt_assembly/cli.py:1);SafetyLayer.step (hal/safety.py:2);SimHAL.step (sim/hal.py:115) 6\n"
+                    "main (bt_assembly/cli.py:1);SafetyLayer.step (hal/safety.py:2);norm (numpy/linalg.py:9) 3\n"
+                    "main (bt_assembly/cli.py:1);Recorder.tick (bt_assembly/recording.py:5) 1\n")
+    bench = _load("profile_shares.py")
+    assert bench["main"]([str(prof)]) == 0
+    out = capsys.readouterr().out
+    assert "| SimHAL.step (sim/hal.py), MuJoCo's step | 60.0 % |" in out, out
+    assert "| safety layer (hal/safety.py) | 30.0 % |" in out, out
+    assert "| recorder (bt_assembly/recording.py) | 10.0 % |" in out, out
+    assert bench["main"]([str(tmp_path / "missing.txt")]) == 2
