@@ -30,7 +30,13 @@ root:
           f_touch_n: 1.0           # F_t
           f_press_n: 2.0           # F_p (beyond the paper: press before the spiral)
           f_drop_n: 1.0            # F_d
-          f_insert_n: 2.0          # F_i
+          f_insert_n: 6.0          # F_i (the paper: 2 N). After the spiral the held pulley sits
+                                   # on the shaft's top edge; at 2 N the push stopped within
+                                   # 0.3 mm and 3 of 10 released pulleys fell off the shaft
+                                   # (dropped); at 6 N 4 of 10 are pushed 25 mm down the shaft
+                                   # while held, the other 6 still stop on the edge and are tamped
+                                   # down, 10 of 10 assembled. Chosen on development seeds
+                                   # 620000-620009 (docs/trees.md); reported seeds are others.
           d_max_m: 0.06            # from 20 mm above the shaft top down to the plate
           push_max_m: 0.025        # keeps the push's target above the cell's workspace floor (z 0.025 m)
       - OpenGripper: {name: release}

@@ -23,6 +23,7 @@ ports:
   r_max_m: 0.004             # spiral: largest radius
   spiral_speed_mps: 0.002    # spiral: path speed
   guarded_speed_mps: 0.01    # guarded moves (authors' code: 0.01 m/s)
+  push_speed_mps: 0.01       # the final push (the paper's guarded speed)
   press_speed_mps: 0.002     # press: slow, so little of its force is velocity-dependent
   settle_s: 0.5              # settle before biasing the wrist sensor
   touch_settle_s: 0.1        # wait after the touch for its impact to decay before the press
@@ -49,4 +50,4 @@ root:
       - until:
           name: push
           guard: {MaxDownForce: {name: seated, force_n: "{f_insert_n}"}}
-          do: {MoveRel: {name: down, axis: -z, distance_m: "{push_max_m}", speed_mps: "{guarded_speed_mps}"}}
+          do: {MoveRel: {name: down, axis: -z, distance_m: "{push_max_m}", speed_mps: "{push_speed_mps}"}}
