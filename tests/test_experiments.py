@@ -45,6 +45,7 @@ def test_campaign_schema_counts_and_resume(tiny, tmp_path, capsys):
         assert json.loads((folder / "summary.json").read_text())["seed"] == seed
     report = (out / "report.md").read_text()
     assert "Table 1" in report and "Table 2" in report and "13 | 0.65" in report
+    assert "| Makespan |" in report   # no success here: the makespan column says "–"
     assert (out / "figures" / "times_tiny.png").is_file()
     assert "tiny: 0/2 assembled" in capsys.readouterr().out
 
@@ -134,7 +135,18 @@ def test_task_stats_counts_and_means():
     assert st["trials"] == 5 and st["successes"] == 2 and st["rate"] == 0.4
     assert st["rate_completed"] == 0.5 and st["errors"] == 1
     assert st["mean_time_success_s"] == 25.0 and st["mean_time_failure_s"] == 10.0
+    # makespan: all timed trials (20 + 30 + 8 + 12 s) per assembled part (2); the error adds nothing
+    assert st["makespan_s"] == 35.0
+    assert T.task_stats([rec(0, False, "jammed", 8.0)])["makespan_s"] is None
     assert st["failure_modes"] == {"jammed": 2, "error": 1}
+
+
+def test_paper_makespan_from_its_tables_1_and_2():
+    from bt_assembly.experiments.report import PAPER, paper_makespan_s
+
+    # bearing: (13 x 20.0 + 7 x 18.9) / 13; nut: (7 x 175.3 + 13 x 41.1) / 7
+    assert paper_makespan_s(PAPER["bearing"]) == pytest.approx(30.18, abs=0.01)
+    assert paper_makespan_s(PAPER["nut"]) == pytest.approx(251.63, abs=0.01)
 
 
 def test_cli_main_has_the_commands_when_hooked():

@@ -140,10 +140,11 @@ def cmd_trials(args) -> int:
         return 128 + signal.Signals[signame].value if signame != "SIGINT" else EXIT_INTERRUPTED
     for name, st in summary["tasks"].items():
         rate = "–" if st["rate"] is None else f"{st['rate']:.2f}"
-        ts, tf = st["mean_time_success_s"], st["mean_time_failure_s"]
+        ts, tf, span = st["mean_time_success_s"], st["mean_time_failure_s"], st.get("makespan_s")
         print(f"{name}: {st['successes']}/{st['trials']} assembled (rate {rate}), {st['errors']} errors; "
               f"mean time success {'–' if ts is None else f'{ts:.1f} s'}, "
-              f"failure {'–' if tf is None else f'{tf:.1f} s'}")
+              f"failure {'–' if tf is None else f'{tf:.1f} s'}; "
+              f"makespan {'–' if span is None else f'{span:.1f} s'} per assembled part")
     print(f"summary: {Path(args.out) / 'summary.json'}"
           + ("" if args.no_report else f", report: {Path(args.out) / 'report.md'}"))
     return EXIT_OK

@@ -14,6 +14,7 @@ from typing import Optional
 
 from ..stats import wilson
 from .plot import TrialDirError, plot_trial
+from .trials import makespan_s
 
 # Watson, Miller & Correll 2020, Tables 1 and 2 (20 trials per task; mean running times in s)
 PAPER = {
@@ -34,6 +35,12 @@ PAPER_FAILURES = {
 
 def paper_row(name: str, task: Optional[str]) -> Optional[dict]:
     return PAPER.get(task or "") or PAPER.get(name)
+
+
+def paper_makespan_s(p: dict) -> float:
+    """The paper's time per assembled part from its Tables 1 and 2."""
+    fails = p["trials"] - p["successes"]
+    return (p["successes"] * p["mean_time_success_s"] + fails * p["mean_time_failure_s"]) / p["successes"]
 
 
 def _ci(k: int, n: int) -> str:
@@ -158,14 +165,20 @@ def write_report(out: Path, summary: dict) -> Path:
                      f"| {st['tree_successes']} |")
     lines += ["", "Intervals: Wilson score, 95 %, over all trials of the row (a missing or errored trial "
               "counts as not assembled, as in the rate)."]
-    lines += ["", "## Table 2: mean running time [s]", "",
-              "| Task | Paper success | Paper failure | Success | Failure |",
-              "| --- | ---: | ---: | ---: | ---: |"]
+    lines += ["", "## Table 2: mean running time and makespan [s]", "",
+              "| Task | Paper success | Paper failure | Paper makespan | Success | Failure | Makespan |",
+              "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for name, st in tasks.items():
         p = paper_row(name, st.get("task"))
-        pc = [_f(p["mean_time_success_s"]), _f(p["mean_time_failure_s"])] if p else ["–", "–"]
+        pc = ([_f(p["mean_time_success_s"]), _f(p["mean_time_failure_s"]), _f(paper_makespan_s(p))]
+              if p else ["–", "–", "–"])
+        # summaries written before makespan_s existed: from the trials themselves
+        span = st["makespan_s"] if "makespan_s" in st else makespan_s(by_tree.get(name, []))
         lines.append(f"| {name} | {' | '.join(pc)} | {_f(st['mean_time_success_s'])} | "
-                     f"{_f(st['mean_time_failure_s'])} |")
+                     f"{_f(st['mean_time_failure_s'])} | {_f(span)} |")
+    lines += ["", "Makespan: the HAL time of all the row's timed trials, failures and recoveries included, "
+              "per assembled part (the paper's from its Tables 1 and 2: (successes x mean success time "
+              "+ failures x mean failure time) / successes)."]
     lines += ["", "## Failure modes", "", "| Task | This run (simulator's failure mode: count) | Paper (section 6) |",
               "| --- | --- | --- |"]
     for name, st in tasks.items():

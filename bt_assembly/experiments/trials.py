@@ -276,6 +276,18 @@ def _mean(values) -> Optional[float]:
     return round(sum(vals) / len(vals), 3) if vals else None
 
 
+def makespan_s(records: list[dict]) -> Optional[float]:
+    """Total HAL time per assembled part, failures and recoveries included (the measure of Watson
+    and Correll's 2023 follow-up): the sum of every timed trial's duration over the successes.
+    Trials without a time (a crashed worker, a missing trial) add nothing. None with no success."""
+    n_ok = sum(1 for r in records if r["success"])
+    if not n_ok:
+        return None
+    total = sum(float(r["duration_s"]) for r in records
+                if isinstance(r.get("duration_s"), (int, float)) and math.isfinite(r["duration_s"]))
+    return round(total / n_ok, 3)
+
+
 def task_stats(records: list[dict]) -> dict:
     """Per-tree statistics. ``rate`` = successes / trials, errors and missing trials counted as
     not assembled (they are also counted in failure_modes); ``rate_completed`` leaves them out."""
@@ -301,6 +313,7 @@ def task_stats(records: list[dict]) -> dict:
         "rate_completed": round(len(ok) / len(completed), 4) if completed else None,
         "mean_time_success_s": _mean(r["duration_s"] for r in ok),
         "mean_time_failure_s": _mean(r["duration_s"] for r in failed),
+        "makespan_s": makespan_s(records),
         "failure_modes": dict(sorted(modes.items(), key=lambda kv: (-kv[1], kv[0]))),
         "tree_outcomes": dict(sorted(tree_outcomes.items())),
         "tree_successes": sum(1 for r in records if r["tree_outcome"] in ("success", "unverified")),
