@@ -3,6 +3,8 @@ and the hole-detection experiment (one configuration, table writing, the plate s
 
 import json
 import os
+import subprocess
+import sys
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -46,6 +48,13 @@ def test_campaign_schema_counts_and_resume(tiny, tmp_path, capsys):
     report = (out / "report.md").read_text()
     assert "Table 1" in report and "Table 2" in report and "13 | 0.65" in report
     assert "| Makespan |" in report   # no success here: the makespan column says "–"
+    # the documented rewrite (docs/experiments.md), as a module: it once failed with a NameError
+    # (its __main__ guard ran before the helpers below it were defined)
+    (out / "report.md").unlink()
+    rewrite = subprocess.run([sys.executable, "-m", "bt_assembly.experiments.report", str(out)],
+                             capture_output=True, text=True, timeout=120)
+    assert rewrite.returncode == 0, rewrite.stderr
+    assert "Table 2" in (out / "report.md").read_text()
     assert (out / "figures" / "times_tiny.png").is_file()
     assert "tiny: 0/2 assembled" in capsys.readouterr().out
 

@@ -249,9 +249,6 @@ def main(argv: Optional[list[str]] = None) -> int:
     return 0
 
 
-if __name__ == "__main__":
-    raise SystemExit(main())
-
 
 def verdict_matrix(by_tree: dict, tasks: dict) -> list[str]:
     """The tree's verdict (``assembled``: verified success; ``unverified``: success without a
@@ -272,3 +269,7 @@ def verdict_matrix(by_tree: dict, tasks: dict) -> list[str]:
             yes = sum(1 for r in rows if r["success"])
             lines.append(f"| {name} | {verdict} | {yes} | {len(rows) - yes} |")
     return lines + [""]
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
