@@ -249,7 +249,6 @@ def main(argv: Optional[list[str]] = None) -> int:
     return 0
 
 
-
 def verdict_matrix(by_tree: dict, tasks: dict) -> list[str]:
     """The tree's verdict (``assembled``: verified success; ``unverified``: success without a
     check; ``not assembled``: failure or timeout) against the simulator's success predicate."""
