@@ -172,10 +172,9 @@ def write_report(out: Path, summary: dict) -> Path:
         p = paper_row(name, st.get("task"))
         pc = ([_f(p["mean_time_success_s"]), _f(p["mean_time_failure_s"]), _f(paper_makespan_s(p))]
               if p else ["–", "–", "–"])
-        # summaries written before makespan_s existed: from the trials themselves
-        span = st["makespan_s"] if "makespan_s" in st else makespan_s(by_tree.get(name, []))
+        # from the trials themselves, so summaries written before makespan_s existed get it too
         lines.append(f"| {name} | {' | '.join(pc)} | {_f(st['mean_time_success_s'])} | "
-                     f"{_f(st['mean_time_failure_s'])} | {_f(span)} |")
+                     f"{_f(st['mean_time_failure_s'])} | {_f(makespan_s(by_tree.get(name, [])))} |")
     lines += ["", "Makespan: the HAL time of all the row's timed trials, failures and recoveries included, "
               "per assembled part (the paper's from its Tables 1 and 2: (successes x mean success time "
               "+ failures x mean failure time) / successes)."]
