@@ -1,5 +1,6 @@
 """Verification nodes, the tree's verdict and exit codes, guard debounce (issue #10)."""
 
+import numpy as np
 import pytest
 
 from bt_assembly.executive import EXIT_FAILURE, EXIT_SUCCESS, EXIT_UNVERIFIED, verdict_of
@@ -172,3 +173,43 @@ root:
     x_mm, y_mm, z_mm = (float(v) for v in done.strip("() mm").split(", "))
     assert abs(x_mm - cx * 1e3) < 0.05, done
     assert abs(y_mm - 40.0) < 0.01 and abs(z_mm - 40.0) < 1e-6
+
+
+def _nut_on_seat(seated: bool, stiffness_nm_per_rad: float = 20.0, running_nm: float = 0.05):
+    """Tz on the tool while it turns a gripped nut: seated, the seat's torque grows with the angle
+    turned past where it was let go (a stiff joint); not seated, the thread's running torque."""
+
+    def fn(hal):
+        r = DOWN.T @ hal.arm.pose.rotation            # rotation about tool Z since the start
+        angle = float(np.arctan2(r[1, 0], r[0, 0]))
+        tz = stiffness_nm_per_rad * max(angle, 0.0) if seated else running_nm
+        return Wrench([0, 0, 0], [0, 0, tz])
+
+    return fn
+
+
+@pytest.mark.parametrize("seated", [True, False])
+def test_torque_audit_passes_a_seated_nut_and_fails_one_that_turns_on(write_tree, seated):
+    from pathlib import Path
+
+    audit = Path(__file__).resolve().parents[1] / "trees" / "robust" / "subtrees" / "torque_audit.yaml"
+    tree = f"""
+tree: t
+include: [{audit}]
+root:
+  sequence:
+    - torque_audit: {{name: audit}}
+    - Verified: {{name: verified, evidence: "seated"}}
+"""
+    hal = ScriptedHAL(wrench_fn=_nut_on_seat(seated))
+    hal.gripper.object_width = 0.019
+    result, ex, built = run_yaml(write_tree(tree), hal)
+    r = DOWN.T @ hal.arm.pose.rotation
+    turned_deg = np.degrees(np.arctan2(r[1, 0], r[0, 0]))
+    if seated:   # 0.4 Nm at 20 Nm/rad: 1.1 deg
+        assert result.outcome == "success", result.message
+        assert 1.0 < turned_deg < 2.0, turned_deg
+    else:
+        assert result.outcome == "failure", result.message
+        assert "t/audit/turn_on" in result.message
+        assert abs(turned_deg - np.degrees(0.26)) < 0.1, turned_deg

@@ -1,14 +1,14 @@
 # Beyond the paper (issues #10, #9): Algorithm 5 (trees/nut.yaml) with a pressed spiral
 # (subtrees/insert_part_spiral_pressed.yaml: press to F_p after the touch, keep pressing while
 # spiralling), followed by a check
-# with the cell's sensors: the thread stopped on its torque limit, and the nut's top face,
-# touched with the finger tips, is at a seated nut's height above the plate
-# (subtrees/check_nut_seat.yaml). Only a passed check reaches Verified. Paper Algorithm 5: the M12 nut (SLBNR12) onto the stud (SCB12-25 + SPWF12 washer): spiral
+# with the cell's sensors: the thread stopped on its torque limit, the nut resists being turned
+# on (subtrees/torque_audit.yaml), and the nut's top face, touched with the finger tips, is at a
+# seated nut's height above the plate (subtrees/check_nut_seat.yaml). Only a passed check reaches Verified. Paper Algorithm 5: the M12 nut (SLBNR12) onto the stud (SCB12-25 + SPWF12 washer): spiral
 # onto the stud's lead-in with higher forces (the stud's raised lip), then thread until the
 # torque limit. Deviation from the paper's listing: the gripper opens before the safe pose.
 tree: nut_robust
 task: nut
-include: [subtrees/insert_part_spiral_pressed.yaml, subtrees/check_nut_seat.yaml]
+include: [subtrees/insert_part_spiral_pressed.yaml, subtrees/check_nut_seat.yaml, subtrees/torque_audit.yaml]
 root:
   sequence:
     name: nut
@@ -40,6 +40,11 @@ root:
           offset_m: [0, 0, 0.013]  # pad tips ~2.5 mm above the nut bottom, clear of the washer when it seats
           n_flats: 2
           pitch_m: 0.00175
+          angular_speed_radps: 1.0 # twice the default 0.5: the catch takes up to ~14 turns of 120 deg
+                                   # and each is two wrist moves; development seeds 650000-650009:
+                                   # 9/10 assembled, 143-229 s (docs/trees.md, "Robust nut: faster
+                                   # first turns"). The tighten stays at 0.5, and the audit below
+                                   # is what makes a faster turn safe to verify
           hold_force_n: 5.0        # beyond the paper: once a turn ends pressing the nut harder than
                                    # this, add no descent until it comes down (the paper's open-loop
                                    # descent drove the pads 4-5 mm down the flats of a nut that took
@@ -62,6 +67,9 @@ root:
           hold_force_n: 5.0
           guard: {MaxTorqueZ: {name: tight, limit_nm: 0.4}}          # Tz_limit
       - EndedBy: {name: tightened, action: tighten, ended_by: guard}
+      # beyond the paper: the tighten's trip is not proof of a seat (a torque spike while turning
+      # trips it too); turn on slowly from where it tripped: a seated nut resists at once
+      - torque_audit: {name: torque_audit}
       - OpenGripper: {name: open_after}
       - SetGripperOpen: {name: finger_sep_check, width_m: 0.016}
       - check_nut_seat: {name: check, stud_pose: "{stud_pose}"}
