@@ -7,8 +7,10 @@
 #             "Bearing: why the tilt-in missed"). Along Y the camera's error cancels (the part is
 #             grasped off by it and the hole located off by it).
 #   insert  - straight down over the probed centre: touch (2 N), settle and bias, push to 20 N.
-#             The push ends on the finger tips, which stand 6 mm below the flange and meet the
-#             plate before the flange does; so the part is released 6 mm above its seat.
+#             Grasped with the finger tips level with the flange's lower face, the descent
+#             takes the bearing to within about 0.7 mm of its seat before the tips meet the
+#             plate (grasped at the flange's top, as before 2026-12-23, the tips stood 6 mm
+#             below the flange and the bearing was released 6-7 mm up).
 #   tamp    - three tamps at 30 N, 8 mm to +X, to -X (the fingers' closing axis, about which a
 #             bearing released by opening fingers cocks) and on the centre: a cocked bearing is
 #             pushed level before it is pushed down, the paper's pulley pattern turned onto X.
@@ -44,7 +46,14 @@ root:
       - CircleLocator: {name: locate_hole, diameter_m: 0.0362, distance_m: "{hole_view_distance_m}",
                         pose: "{hole_pose}"}
       - probe_hole_x: {name: probe_hole, hole_pose: "{hole_pose}"}
-      - Pickpart: {name: pick, pose: "{bearing_pose}", diameter_m: 0.050, pick_depth_m: 0.0}
+      # the TCP 6 mm above the flange's top (pick_depth_m -0.006; the paper's listing leaves
+      # z_pick open, this tree had 0): the finger tips, 12 mm below the TCP, are then level with
+      # the flange's lower face, not 6 mm below it, so nothing but the bearing stops the
+      # straight descent: it ends with the bearing held 0.7 mm above its seat instead of the
+      # tips on the plate and the bearing 6.7 mm up, where it cocked as the fingers opened
+      # (traced, development seed 650002). Development seeds 650000-650039: 31/40 assembled
+      # at 0, 36/40 at -0.004, 39/40 at -0.006 (docs/trees.md, "Bearing: grasp height")
+      - Pickpart: {name: pick, pose: "{bearing_pose}", diameter_m: 0.050, pick_depth_m: -0.006}
       - fallback:
           name: assemble
           children:

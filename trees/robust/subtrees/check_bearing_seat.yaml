@@ -25,9 +25,19 @@ root:
           guard: {WrenchThreshold: {name: plate_contact, axis: fz, trip_when: below, limit: -2.0}}   # the bearing's F_touch (trees/bearing.yaml)
           do: {MoveRel: {name: down, delta_m: [0, 0, -0.025], speed_mps: "{touch_speed_mps}"}}
       - MeasureTcp: {name: at_plate, pose: "{/plate_touch}"}
-      - MoveRel: {name: up_plate, delta_m: [0, 0, 0.02], speed_mps: 0.05}
-      # the flange top, 12 mm to either side of the axis along lab Y
-      - MoveAbs: {name: above_flange_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0.036], speed_mps: 0.1}
+      - MoveRel: {name: up_plate, delta_m: [0, 0, 0.048], speed_mps: 0.05}
+      # the flange top, 12 mm to either side of the axis along lab Y. Over it high (the tips
+      # 48 mm above the plate), then down to the touch's start in a guarded move: a bearing
+      # tipped 20 deg in the hole lifts its flange's high side above where the touch starts,
+      # and an unguarded sideways move into it ended in the safety layer's 6 Nm stop
+      # (development seeds 650025 and 650036); guarded, the check fails instead, and the
+      # tree recovers or reports not assembled
+      - MoveAbs: {name: over_flange_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0.06], speed_mps: 0.1}
+      - until:
+          name: to_flange_a
+          on_trip: failure
+          guard: {MaxForce: {name: blocked_a, limit_n: 10.0}}
+          do: {MoveAbs: {name: above_flange_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0.036], speed_mps: 0.05}}
       - BiasWrench: {name: bias_a, settle_s: 0.3}
       - until:
           name: touch_flange_a
@@ -35,8 +45,13 @@ root:
           guard: {WrenchThreshold: {name: flange_contact_a, axis: fz, trip_when: below, limit: -2.0}}   # the bearing's F_touch (trees/bearing.yaml)
           do: {MoveRel: {name: down, delta_m: [0, 0, -0.03], speed_mps: "{touch_speed_mps}"}}
       - MeasureTcp: {name: at_flange_a, pose: "{/flange_touch_a}"}
-      - MoveRel: {name: up_a, delta_m: [0, 0, 0.01], speed_mps: 0.05}
-      - MoveAbs: {name: above_flange_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0.036], speed_mps: 0.1}
+      - MoveRel: {name: up_a, delta_m: [0, 0, 0.04], speed_mps: 0.05}
+      - MoveAbs: {name: over_flange_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0.06], speed_mps: 0.1}
+      - until:
+          name: to_flange_b
+          on_trip: failure
+          guard: {MaxForce: {name: blocked_b, limit_n: 10.0}}
+          do: {MoveAbs: {name: above_flange_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0.036], speed_mps: 0.05}}
       - BiasWrench: {name: bias_b, settle_s: 0.3}
       - until:
           name: touch_flange_b
