@@ -132,6 +132,32 @@ def test_resuming_with_other_settings_is_refused(tiny, tmp_path):
     assert not (out / "tiny").exists()
 
 
+def test_set_applies_to_the_tree_it_names_is_recorded_and_guards_the_resume(tiny, tmp_path, write_tree, capsys):
+    other = write_tree(TINY.replace("tree: tiny", "tree: other").replace("name: tiny", "name: other"), "other.yaml")
+    out = tmp_path / "camp"
+    args = ["trials", str(tiny), str(other), "--n", "1", "--jobs", "2", "--out", str(out)]
+    assert cli(args + ["--set", "tiny/wait.duration_s=0.9"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    durations = {t["tree"]: t["duration_s"] for t in summary["trials"]}
+    assert durations["tiny"] > durations["other"] + 0.7       # 0.9 s against the file's 0.1 s
+    assert summary["settings"]["sets"] == ["tiny/wait.duration_s=0.9"]
+    assert summary["tasks"]["tiny"]["sets"] == ["tiny/wait.duration_s=0.9"]
+    assert "sets" not in summary["tasks"]["other"]
+    assert "--set tiny/wait.duration_s=0.9" in summary["command"]
+    trial = json.loads((out / "tiny" / "seed_0" / "summary.json").read_text())
+    assert trial["parameters"]["sets"] == ["tiny/wait.duration_s=0.9"]
+    # resuming with another value would mix two settings in one campaign
+    assert cli(args + ["--set", "tiny/wait.duration_s=0.5"]) == 2
+    assert "--set ['tiny/wait.duration_s=0.9'] -> ['tiny/wait.duration_s=0.5']" in capsys.readouterr().err
+    # a --set that names no tree of the campaign, or a port the node does not have: nothing runs
+    fresh = tmp_path / "fresh"
+    assert cli(["trials", str(tiny), "--n", "1", "--out", str(fresh), "--set", "bearing/wait.duration_s=1"]) == 2
+    assert "applies to no tree of this campaign" in capsys.readouterr().err
+    assert cli(["trials", str(tiny), "--n", "1", "--out", str(fresh), "--set", "tiny/wait.duration=1"]) == 2
+    assert "duration" in capsys.readouterr().err
+    assert not (fresh / "tiny").exists()
+
+
 def test_task_stats_counts_and_means():
     def rec(seed, success, mode=None, dur=10.0, outcome=None):
         return {"seed": seed, "success": success, "outcome": outcome or ("success" if success else "failure"),

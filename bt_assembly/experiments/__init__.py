@@ -77,6 +77,11 @@ def add_commands(subparsers) -> None:
     t.add_argument("--address", default=None, metavar="ADDR",
                    help="with --engine ray: the Ray cluster (host:port of its head); default: start Ray here, "
                         "on loopback, with --jobs CPUs")
+    t.add_argument("--set", dest="sets", action="append", default=[], metavar="PORT=VALUE",
+                   help="override a port or blackboard entry, as 'run --set' (repeatable): "
+                        "TREE/path/to/node.port=VALUE applies to the tree named TREE, key=VALUE to every "
+                        "tree that reads the entry; recorded in the campaign, so a resume with other "
+                        "--set values is refused")
     t.add_argument("--no-report", action="store_true", help="write summary.json only")
     t.set_defaults(func=cmd_trials)
 
@@ -128,7 +133,7 @@ def cmd_trials(args) -> int:
         summary = run_campaign(args.trees, n=args.n, out=args.out, jobs=args.jobs, seed=args.seed,
                                max_time_s=args.max_time, cell=args.cell, report=not args.no_report,
                                trial_timeout_s=args.trial_timeout, engine=getattr(args, "engine", "local"),
-                               address=getattr(args, "address", None))
+                               address=getattr(args, "address", None), sets=getattr(args, "sets", []))
     except CampaignError as exc:
         return _bad_input(str(exc))
     except TreeError as exc:  # bt_assembly.cli.main does the same; here too for other callers

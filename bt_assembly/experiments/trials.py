@@ -100,6 +100,7 @@ class TrialJob:
     cell: Optional[str]
     max_time_s: Optional[float]
     expected: str = "{}"  # JSON: the campaign's environment, tree and cell hashes (see run_job)
+    sets: tuple = ()      # the --set items that apply to this tree (see sets_for)
 
 
 # --------------------------------------------------------------------------- the worker
@@ -207,7 +208,7 @@ def run_job(job: TrialJob) -> dict:
         # one process runs many trials: no blackboard entry may survive from the last one
         py_trees.blackboard.Blackboard.clear()
         run_trial(Path(job.tree_file), "sim", Path(job.cell) if job.cell else None, job.seed,
-                  record=folder, max_duration_s=job.max_time_s)
+                  record=folder, max_duration_s=job.max_time_s, sets=list(job.sets))
         return {"ok": True}
     except Exception as exc:  # noqa: BLE001 - a trial's crash is its own result
         return {"ok": False, "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
@@ -771,35 +772,69 @@ def _result_within(fut, job: TrialJob, limit_s: Optional[float], poll_s: Optiona
                 return None
 
 
-def load_trees(tree_paths: list[Path], cell: Optional[Path]) -> list[tuple[str, Path, Optional[str]]]:
-    """Check every tree before any worker starts (a bad tree is exit 2, nothing runs).
-    Returns (tree name, path, task) per tree."""
+def sets_for(tree_name: str, reads: set, sets: list[str]) -> list[str]:
+    """The --set items that apply to one tree: a node's port (``path/to/node.port=V``) when the
+    path starts with the tree's name, a blackboard entry (``key=V``) when the tree reads it."""
+    from bt_assembly.builder import parse_overrides
+
+    out = []
+    for item in sets:
+        nodes, keys = parse_overrides([item])
+        if nodes:
+            if next(iter(nodes)).split("/", 1)[0] == tree_name:
+                out.append(item)
+        elif next(iter(keys)) in reads:
+            out.append(item)
+    return out
+
+
+def load_trees(tree_paths: list[Path], cell: Optional[Path],
+               sets: list[str] = ()) -> list[tuple[str, Path, Optional[str], list[str]]]:
+    """Check every tree, with the --set items that apply to it, before any worker starts (a bad
+    tree or a --set that names no node of any tree is exit 2, nothing runs). Returns (tree
+    name, path, task, its --set items) per tree."""
     import py_trees
 
+    from bt_assembly.builder import parse_overrides
     from bt_assembly.trial import prepare
 
-    out, seen = [], {}
+    parse_overrides(list(sets))  # a malformed item is refused before any tree is read
+    out, seen, used = [], {}, set()
     for path in tree_paths:
         path = Path(path)
         if not path.is_file():
             raise CampaignError(f"tree file {path} does not exist")
         try:
             tree, _, _ = prepare(path, "sim", cell)
+            mine = sets_for(tree.name, {k.lstrip("/") for k in tree.reads}, list(sets))
+            if mine:
+                py_trees.blackboard.Blackboard.clear()
+                prepare(path, "sim", cell, mine)  # a port that does not exist is refused here
         finally:
             py_trees.blackboard.Blackboard.clear()
         if tree.name in seen:
             raise CampaignError(f"trees {seen[tree.name]} and {path} have the same name '{tree.name}': "
                                 "their trial folders would collide")
         seen[tree.name] = path
-        out.append((tree.name, path.resolve(), tree.task))
+        used.update(mine)
+        out.append((tree.name, path.resolve(), tree.task, mine))
+    unused = [item for item in sets if item not in used]
+    if unused:
+        raise CampaignError(f"--set {unused[0]}: applies to no tree of this campaign (a node's port is "
+                            f"TREE/path/to/node.port=VALUE with TREE one of {', '.join(seen)}; a blackboard "
+                            "entry must be read by one of them)")
     return out
 
 
 def command_line(trees: list[Path], n: int, jobs: int, seed: int, out: Path, max_time_s: Optional[float],
                  cell: Optional[Path], trial_timeout_s: Optional[float] = None, engine: str = "local",
-                 address: Optional[str] = None) -> str:
+                 address: Optional[str] = None, sets: list[str] = ()) -> str:
+    import shlex
+
     parts = ["bt-assembly", "trials", *map(str, trees), "--n", str(n), "--jobs", str(jobs), "--seed", str(seed),
              "--out", str(out)]
+    for item in sets:
+        parts += ["--set", shlex.quote(item)]
     if max_time_s is not None:
         parts += ["--max-time", f"{max_time_s:g}"]
     if cell is not None:
@@ -813,7 +848,8 @@ def command_line(trees: list[Path], n: int, jobs: int, seed: int, out: Path, max
     return " ".join(parts)
 
 
-SETTING_FLAGS = {"hal": "the HAL", "max_time_s": "--max-time", "cell": "--cell", "trial_timeout_s": "--trial-timeout"}
+SETTING_FLAGS = {"hal": "the HAL", "max_time_s": "--max-time", "cell": "--cell", "trial_timeout_s": "--trial-timeout",
+                 "sets": "--set"}
 
 
 def _previous_record(out: Path) -> Optional[dict]:
@@ -899,8 +935,9 @@ def _restore_signal_handlers(old: dict) -> None:
 def run_campaign(trees: list[Path], n: int = 20, out: Path = Path("trials"), jobs: int = 2, seed: int = 0,
                  max_time_s: Optional[float] = None, cell: Optional[Path] = None, report: bool = True,
                  progress: Optional[TextIO] = None, trial_timeout_s: Optional[float] = None,
-                 engine: str = "local", address: Optional[str] = None) -> dict:
+                 engine: str = "local", address: Optional[str] = None, sets: list[str] = ()) -> dict:
     """Run (or resume) a campaign; returns the summary written to ``out/summary.json``.
+    ``sets`` are ``bt-assembly run --set`` items, each applied to the trees it names (sets_for).
     Raises CampaignError for bad arguments or a resume that would mix settings or provenance,
     CampaignInterrupted (a KeyboardInterrupt) after Ctrl-C, SIGTERM or SIGHUP, with the
     summary of what finished written."""
@@ -931,11 +968,14 @@ def run_campaign(trees: list[Path], n: int = 20, out: Path = Path("trials"), job
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise CampaignError(f"--out {out} exists and is not a folder")
+    sets = [str(item) for item in sets]
     settings = {"max_time_s": max_time_s, "cell": str(Path(cell).resolve()) if cell else None, "hal": "sim",
                 "trial_timeout_s": trial_timeout_s}
+    if sets:  # only when given: campaigns recorded before --set existed resume unchanged
+        settings["sets"] = sets
     previous = _previous_record(out)
-    loaded = load_trees(list(trees), cell)
-    prov = P.provenance({name: path for name, path, _ in loaded}, Path(cell) if cell else _default_cell())
+    loaded = load_trees(list(trees), cell, sets)
+    prov = P.provenance({name: path for name, path, _, _ in loaded}, Path(cell) if cell else _default_cell())
     if previous is not None:
         diffs = resume_differences(previous, settings, prov)
         if diffs:
@@ -956,8 +996,9 @@ def run_campaign(trees: list[Path], n: int = 20, out: Path = Path("trials"), job
     seeds = list(range(seed, seed + n))
     all_jobs = [TrialJob(name, str(path), task, s, str(trial_folder(out, name, s).resolve()),
                          str(Path(cell).resolve()) if cell else None, max_time_s,
-                         expected_inputs(env, prov["trees_sha256"][name], prov["cell_sha256"], settings))
-                for name, path, task in loaded for s in seeds]
+                         expected_inputs(env, prov["trees_sha256"][name], prov["cell_sha256"], settings),
+                         tuple(mine))
+                for name, path, task, mine in loaded for s in seeds]
     todo = [j for j in all_jobs if not is_done(Path(j.folder))]
     bar = Progress(len(todo), progress, skipped=len(all_jobs) - len(todo))
     bar.update()
@@ -980,13 +1021,14 @@ def run_campaign(trees: list[Path], n: int = 20, out: Path = Path("trials"), job
         finally:
             bar.close()
         wall = time.monotonic() - t0
-        records = {name: [trial_record(trial_folder(out, name, s), name, s) for s in seeds] for name, _, _ in loaded}
+        records = {name: [trial_record(trial_folder(out, name, s), name, s) for s in seeds] for name, _, _, _ in loaded}
         ray_version = None
         if engine == "ray":
             ray_version = P.importlib.metadata.version("ray")
         summary = {
             "schema": SCHEMA,
-            "command": command_line(list(trees), n, jobs, seed, out, max_time_s, cell, trial_timeout_s, engine, address),
+            "command": command_line(list(trees), n, jobs, seed, out, max_time_s, cell, trial_timeout_s, engine, address,
+                                    sets),
             "software_version": software_version(),
             "python": sys.version.split()[0],
             "created_unix_s": round(time.time(), 1),
@@ -1011,9 +1053,10 @@ def run_campaign(trees: list[Path], n: int = 20, out: Path = Path("trials"), job
             "tasks": {},
             "trials": [],
         }
-        for name, path, task in loaded:
+        for name, path, task, mine in loaded:
             stats = task_stats(records[name])
-            summary["tasks"][name] = {"tree_file": str(path), "task": task, **stats}
+            summary["tasks"][name] = {"tree_file": str(path), "task": task, **({"sets": mine} if mine else {}),
+                                      **stats}
             summary["trials"].extend(records[name])
         tmp = out / (SUMMARY + ".tmp")
         tmp.write_text(json.dumps(summary, indent=2) + "\n")
