@@ -233,7 +233,11 @@ class Executive:
         followed into its guard, which may have tripped earlier and ended that phase normally.
         ("The last failed leaf", as before, named a guard that had tripped and ended its
         ``until`` normally instead of the node that failed later: a nut trial's failed Thread
-        was reported as its push's ``seated`` guard, in runs of trees/nut.yaml.)"""
+        was reported as its push's ``seated`` guard, in runs of trees/nut.yaml.)
+
+        A fallback whose last child is a ``force_failure`` is the cleanup idiom (do it; if that
+        fails, tidy up and still fail: trees/robust/subtrees/torque_audit.yaml lets go of the
+        nut): the reason is the child before the cleanup, not the cleanup's forced failure."""
         node, said = self.bt.root, None
         while True:
             if node.feedback_message:
@@ -243,9 +247,26 @@ class Executive:
             failed = [c for c in node.children if c.status == Status.FAILURE]
             if not failed:
                 break
+            if (isinstance(node, py_trees.composites.Selector) and len(node.children) > 1
+                    and failed[-1] is node.children[-1]
+                    and isinstance(failed[-1], py_trees.decorators.SuccessIsFailure)):
+                # the children before the cleanup were reset when the fallback moved on: their
+                # failure is in the event log
+                reason = self._cleanup_reason(self.path_of(node), self.path_of(failed[-1]))
+                if reason:
+                    return reason
             node = failed[-1]
         node = said or node
         return f"{self.path_of(node)} failed: {node.feedback_message or 'no message'}"
+
+    def _cleanup_reason(self, fallback: str, cleanup: str) -> Optional[str]:
+        """The last failure with a message under ``fallback`` and outside its ``cleanup`` child."""
+        for event in reversed(self.ctx.events):
+            path = event.node
+            if (event.kind == "status" and event.data.get("status") == "FAILURE" and event.data.get("feedback")
+                    and path.startswith(fallback + "/") and not (path + "/").startswith(cleanup + "/")):
+                return f"{path} failed: {event.data['feedback']}"
+        return None
 
 
 def _path(node) -> str:

@@ -175,21 +175,25 @@ root:
     assert abs(y_mm - 40.0) < 0.01 and abs(z_mm - 40.0) < 1e-6
 
 
-def _nut_on_seat(seated: bool, stiffness_nm_per_rad: float = 20.0, running_nm: float = 0.05):
-    """Tz on the tool while it turns a gripped nut: seated, the seat's torque grows with the angle
-    turned past where it was let go (a stiff joint); not seated, the thread's running torque."""
+def _nut_on_seat(kind: str, stiffness_nm_per_rad: float = 20.0, running_nm: float = 0.05, slip_nm: float = 0.38):
+    """Tz on the tool while it turns a gripped nut. 'stiff': the seat's torque grows with the
+    angle turned past where it was let go (a bolted joint); 'slips': it grows to the seat's
+    friction and the nut slips on there (the simulated seat, about the torque that tightened
+    it: below the 0.4 Nm limit it fails the audit, docs/verification.md); 'loose': the thread's
+    running torque."""
 
     def fn(hal):
         r = DOWN.T @ hal.arm.pose.rotation            # rotation about tool Z since the start
-        angle = float(np.arctan2(r[1, 0], r[0, 0]))
-        tz = stiffness_nm_per_rad * max(angle, 0.0) if seated else running_nm
-        return Wrench([0, 0, 0], [0, 0, tz])
+        angle = max(float(np.arctan2(r[1, 0], r[0, 0])), 0.0)
+        tz = {"stiff": stiffness_nm_per_rad * angle, "slips": min(stiffness_nm_per_rad * angle, slip_nm),
+              "loose": running_nm}[kind]
+        return Wrench([0, 0, 0], [0, 0, -tz])         # the seat resists: negative about tool Z
 
     return fn
 
 
-@pytest.mark.parametrize("seated", [True, False])
-def test_torque_audit_passes_a_seated_nut_and_fails_one_that_turns_on(write_tree, seated):
+@pytest.mark.parametrize("kind", ["stiff", "loose"])
+def test_torque_audit_passes_a_seated_nut_and_fails_one_that_turns_on(write_tree, kind):
     from pathlib import Path
 
     audit = Path(__file__).resolve().parents[1] / "trees" / "robust" / "subtrees" / "torque_audit.yaml"
@@ -201,15 +205,17 @@ root:
     - torque_audit: {{name: audit}}
     - Verified: {{name: verified, evidence: "seated"}}
 """
-    hal = ScriptedHAL(wrench_fn=_nut_on_seat(seated))
+    hal = ScriptedHAL(wrench_fn=_nut_on_seat(kind))
     hal.gripper.object_width = 0.019
     result, ex, built = run_yaml(write_tree(tree), hal)
     r = DOWN.T @ hal.arm.pose.rotation
     turned_deg = np.degrees(np.arctan2(r[1, 0], r[0, 0]))
-    if seated:   # 0.4 Nm at 20 Nm/rad: 1.1 deg
+    assert hal.gripper.width_m() > 0.019, "the fingers must let go of the nut, passed or failed"
+    if kind == "stiff":   # 0.4 Nm at 20 Nm/rad: 1.15 deg
         assert result.outcome == "success", result.message
         assert 1.0 < turned_deg < 2.0, turned_deg
     else:
         assert result.outcome == "failure", result.message
-        assert "t/audit/turn_on" in result.message
+        # the reason is the turn's, not the cleanup's forced failure (executive: the cleanup idiom)
+        assert "t/audit/turn_on_check/turn_on failed: 'turn' completed without 'holds' tripping" in result.message
         assert abs(turned_deg - np.degrees(0.26)) < 0.1, turned_deg
