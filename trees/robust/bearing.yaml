@@ -148,5 +148,11 @@ root:
                           dz_m: 0.03
                           guard: {MaxForce: {name: touch, limit_n: 30.0}}
                       - check_bearing_seat: {name: check_again, hole_pose: "{/hole_probed}"}
+            # the recovery failed too: let go before failing (a blocked regrasp left the fingers
+            # closed on a tipped bearing, seed 660030 at c5876c2); the failure reported is the
+            # recovery's, not this cleanup's (docs/verification.md, "The nut's torque audit")
+            - force_failure:
+                name: let_go
+                child: {OpenGripper: {name: release_after_failure}}
       - Verified: {name: verified, evidence: "flange seated: height and level checked by touch"}
       - MoveAbs: {name: finish, pose: "{x_safe}"}
