@@ -154,7 +154,7 @@ def test_set_applies_to_the_tree_it_names_is_recorded_and_guards_the_resume(tiny
     assert cli(["trials", str(tiny), "--n", "1", "--out", str(fresh), "--set", "bearing/wait.duration_s=1"]) == 2
     assert "applies to no tree of this campaign" in capsys.readouterr().err
     assert cli(["trials", str(tiny), "--n", "1", "--out", str(fresh), "--set", "tiny/wait.duration=1"]) == 2
-    assert "duration" in capsys.readouterr().err
+    assert "port 'duration' is not a port of WaitFor" in capsys.readouterr().err
     assert not (fresh / "tiny").exists()
 
 

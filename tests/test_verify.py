@@ -175,18 +175,16 @@ root:
     assert abs(y_mm - 40.0) < 0.01 and abs(z_mm - 40.0) < 1e-6
 
 
-def _nut_on_seat(kind: str, stiffness_nm_per_rad: float = 20.0, running_nm: float = 0.05, slip_nm: float = 0.38):
+def _nut_on_seat(kind: str, stiffness_nm_per_rad: float = 20.0, running_nm: float = 0.05):
     """Tz on the tool while it turns a gripped nut. 'stiff': the seat's torque grows with the
-    angle turned past where it was let go (a bolted joint); 'slips': it grows to the seat's
-    friction and the nut slips on there (the simulated seat, about the torque that tightened
-    it: below the 0.4 Nm limit it fails the audit, docs/verification.md); 'loose': the thread's
-    running torque."""
+    angle turned past where it was let go (a bolted joint); 'loose': the thread's running
+    torque. (The simulated seat instead slips at about the torque that tightened it, which makes
+    the audit knife-edge there: docs/verification.md.)"""
 
     def fn(hal):
         r = DOWN.T @ hal.arm.pose.rotation            # rotation about tool Z since the start
         angle = max(float(np.arctan2(r[1, 0], r[0, 0])), 0.0)
-        tz = {"stiff": stiffness_nm_per_rad * angle, "slips": min(stiffness_nm_per_rad * angle, slip_nm),
-              "loose": running_nm}[kind]
+        tz = stiffness_nm_per_rad * angle if kind == "stiff" else running_nm
         return Wrench([0, 0, 0], [0, 0, -tz])         # the seat resists: negative about tool Z
 
     return fn
