@@ -11,9 +11,10 @@
 #             takes the bearing to within about 0.7 mm of its seat before the tips meet the
 #             plate (grasped at the flange's top, as before 2026-12-23, the tips stood 6 mm
 #             below the flange and the bearing was released 6-7 mm up).
-#   tamp    - three tamps at 30 N, 8 mm to +X, to -X (the fingers' closing axis, about which a
-#             bearing released by opening fingers cocks) and on the centre: a cocked bearing is
-#             pushed level before it is pushed down, the paper's pulley pattern turned onto X.
+#   tamp    - only when the first check (verify, below) fails, then checked again: three
+#             tamps at 30 N, 8 mm to +X, to -X (the fingers' closing axis, about which a bearing
+#             released by opening fingers cocks) and on the centre: a cocked bearing is pushed
+#             level before it is pushed down, the paper's pulley pattern turned onto X.
 #             The 20 N push and the 30 N tamps (the paper: 5 N and 15 N) were chosen on
 #             development seeds 70100-70107 (docs/trees.md); reported seeds are other ones.
 #   verify  - touch the plate beside the hole and the flange top at two points 24 mm apart
@@ -75,25 +76,36 @@ root:
                   - MoveRel: {name: retract, delta_m: [0, 0, 0.04], speed_mps: 0.05}
                   - OpenGripper: {name: open_after}
                   - SetGripperOpen: {name: finger_sep, width_m: 0.010}
-                  - TampWithForceLimit:
-                      name: tamp_px
-                      pose: "{/hole_probed}"
-                      offset_m: [0.008, 0, 0.03]
-                      dz_m: 0.03
-                      guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                  - TampWithForceLimit:
-                      name: tamp_nx
-                      pose: "{/hole_probed}"
-                      offset_m: [-0.008, 0, 0.03]
-                      dz_m: 0.03
-                      guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                  - TampWithForceLimit:
-                      name: tamp
-                      pose: "{/hole_probed}"
-                      offset_m: [0, 0, 0.03]
-                      dz_m: 0.03
-                      guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                  - check_bearing_seat: {name: check, hole_pose: "{/hole_probed}"}
+                  # check first; tamp only a bearing the check did not find seated, and check
+                  # again. Held to 0.7 mm above its seat and released there, the bearing is
+                  # seated by the push in most trials (all 96 assembled bearings of 100 at
+                  # c5876c2 went in on the first insertion); the tamps cost 11 s each time
+                  - fallback:
+                      name: seated
+                      children:
+                        - check_bearing_seat: {name: check, hole_pose: "{/hole_probed}"}
+                        - sequence:
+                            name: tamp_and_check
+                            children:
+                              - TampWithForceLimit:
+                                  name: tamp_px
+                                  pose: "{/hole_probed}"
+                                  offset_m: [0.008, 0, 0.03]
+                                  dz_m: 0.03
+                                  guard: {MaxForce: {name: touch, limit_n: 30.0}}
+                              - TampWithForceLimit:
+                                  name: tamp_nx
+                                  pose: "{/hole_probed}"
+                                  offset_m: [-0.008, 0, 0.03]
+                                  dz_m: 0.03
+                                  guard: {MaxForce: {name: touch, limit_n: 30.0}}
+                              - TampWithForceLimit:
+                                  name: tamp
+                                  pose: "{/hole_probed}"
+                                  offset_m: [0, 0, 0.03]
+                                  dz_m: 0.03
+                                  guard: {MaxForce: {name: touch, limit_n: 30.0}}
+                              - check_bearing_seat: {name: check_tamped, hole_pose: "{/hole_probed}"}
             - timeout:
                 name: recover_jam
                 duration_s: 90.0             # bound in HAL time (a recovery takes ~30 s)
