@@ -4,7 +4,9 @@ whole robust task tree runs with physics (about a minute on an idle machine).
 Seed 4 is a development seed (not a reported one). The robust tree's straight insertion over the
 probed hole centre assembles most bearings, so the first attempt's failure is injected: the
 insertion's approach is moved 3 mm off the probed centre (--set), more than the ~0.9 mm the
-chamfers capture, and the bearing comes down on the hole's edge.
+chamfers capture, and the bearing comes down on the hole's edge. Since the tree tamps only after
+a failed check (2026-12-23), those tamps seated this seed's bearing, so they are disabled too
+(with them, seeds 1, 2 and 4 were all tamped in with the miss injected).
 
 The recovery does not always work (docs/results/bearing-recovery: 4 of 15 saved with the miss
 injected). These tests show that it can, on one seed where it does. Until the wrist sensor's
@@ -23,6 +25,10 @@ pytestmark = pytest.mark.slow
 @pytest.fixture(scope="module")
 def jammed_seed(repo_root):
     off = ["bearing_robust/assemble/straight_in/above.offset_m=0.003;0;0"]
+    # and the tamps after the failed first check made harmless (the TCP stops 29 mm above the
+    # plate): on this seed they seat the missed bearing themselves, and the recovery is not reached
+    tamps = "bearing_robust/assemble/straight_in/seated/tamp_and_check"
+    off += [f"{tamps}/{name}.dz_m=0.001" for name in ("tamp_px", "tamp_nx", "tamp")]
     return run_trial(repo_root / "trees" / "robust" / "bearing.yaml", "sim", seed=4, sets=off).result
 
 
@@ -39,7 +45,7 @@ def _events(result, node_suffix, status):
 
 def test_robust_bearing_finds_the_jam_and_never_reports_it_assembled(jammed_seed):
     result = jammed_seed
-    first = _events(result, "assemble/straight_in/check/seated_a", "FAILURE")
+    first = _events(result, "assemble/straight_in/seated/check/seated_a", "FAILURE")
     assert first and "outside" in first[0]["feedback"], "the check after the off-centre insertion should fail"
     # the recovery was entered; whatever it does, a failed recovery ends the tree with FAILURE
     # (exit 1), never at the safety layer's caps (a fault, exit 3), and never as success

@@ -151,21 +151,30 @@ def _hole_walls(cx: float, half_free_m: float, stiffness_npm: float = 20000.0):
     return fn
 
 
-@pytest.mark.parametrize("camera_error_m", [0.0021, -0.0024])
-def test_probe_hole_x_finds_the_centre_the_camera_missed(write_tree, camera_error_m):
+@pytest.mark.parametrize("feature, camera_error_m", [("hole", 0.0021), ("hole", -0.0024), ("stud", 0.0021)])
+def test_probe_hole_x_finds_the_centre_the_camera_missed(write_tree, feature, camera_error_m):
+    """A 36.2 mm hole with the fingers 10 mm apart inside it (the bearing's probe: a finger's outer
+    face meets a wall 7.1 mm from the centre), or an M12 stud with the fingers 30 mm apart
+    straddling it (the nut's: a finger's inner face meets the stud 9 mm from the centre). The
+    wrist sees the same thing either way: free within that band, a wall beyond it."""
     from pathlib import Path
+
+    import py_trees
 
     probe = Path(__file__).resolve().parents[1] / "trees" / "robust" / "subtrees" / "probe_hole_x.yaml"
     cx = 0.38
     located = [cx + camera_error_m, 0.04, 0.04, 3.141592653589793, 0, 0]
+    ports, half_free, key = "", 0.0071, "/hole_probed"
+    if feature == "stud":
+        ports, half_free, key = ', finger_sep_m: 0.030, probed_pose: "{/stud_probed}"', 0.009, "/stud_probed"
     tree = f"""
 tree: t
 include: [{probe}]
 root:
   sequence:
-    - probe_hole_x: {{name: probe, hole_pose: {located}}}
+    - probe_hole_x: {{name: probe, hole_pose: {located}{ports}}}
 """
-    hal = ScriptedHAL(start=Pose([cx, 0.04, 0.1], DOWN), wrench_fn=_hole_walls(cx, 0.0071))
+    hal = ScriptedHAL(start=Pose([cx, 0.04, 0.1], DOWN), wrench_fn=_hole_walls(cx, half_free))
     result, ex, built = run_yaml(write_tree(tree), hal)
     assert result.outcome == "unverified", result.message
     done = _success_feedback(result, "t/probe/probed")
@@ -173,6 +182,8 @@ root:
     x_mm, y_mm, z_mm = (float(v) for v in done.strip("() mm").split(", "))
     assert abs(x_mm - cx * 1e3) < 0.05, done
     assert abs(y_mm - 40.0) < 0.01 and abs(z_mm - 40.0) < 1e-6
+    written = py_trees.blackboard.Blackboard.storage.get(key)  # the entry the probed_pose port names
+    assert written is not None and abs(written.position[0] - cx) < 5e-5, (key, written)
 
 
 def _nut_on_seat(kind: str, stiffness_nm_per_rad: float = 20.0, running_nm: float = 0.05):

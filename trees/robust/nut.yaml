@@ -1,4 +1,5 @@
-# Beyond the paper (issues #10, #9): Algorithm 5 (trees/nut.yaml) with a pressed spiral
+# Beyond the paper (issues #10, #9): Algorithm 5 (trees/nut.yaml) with the stud's axis found
+# by touch along X before the pick (subtrees/probe_hole_x.yaml, as the robust bearing's hole), a pressed spiral
 # (subtrees/insert_part_spiral_pressed.yaml: press to F_p after the touch, keep pressing while
 # spiralling), followed by a check
 # with the cell's sensors: the thread stopped on its torque limit, the nut resists being turned
@@ -8,7 +9,8 @@
 # torque limit. Deviation from the paper's listing: the gripper opens before the safe pose.
 tree: nut_robust
 task: nut
-include: [subtrees/insert_part_spiral_pressed.yaml, subtrees/check_nut_seat.yaml, subtrees/torque_audit.yaml]
+include: [subtrees/probe_hole_x.yaml, subtrees/insert_part_spiral_pressed.yaml, subtrees/check_nut_seat.yaml,
+          subtrees/torque_audit.yaml]
 root:
   sequence:
     name: nut
@@ -18,13 +20,22 @@ root:
       - MoveAbs: {name: to_stud_view, pose: "{stud_view}"}
       - CircleLocator: {name: locate_stud, diameter_m: 0.012, distance_m: "{stud_view_distance_m}",
                         pose: "{stud_pose}"}
+      # beyond the paper: find the stud's axis along X by touch before the pick, as the robust
+      # bearing finds its hole: the empty fingers, 30 mm apart, straddle the stud 5 mm below its
+      # top and touch it from either side. The camera's error along X (1-2.4 mm on this cell,
+      # docs/sensors.md) is left whole by the pick (the fingers close along X and centre the
+      # nut), and gripped that far off the stud's axis the Thread holds the nut cocked 3-4 deg
+      # on the lead-in, over the thread's 2 deg catch (traced, development seed 650001: 40 turns
+      # without a catch). Along Y the camera's error cancels (the nut is grasped off by it too)
+      - probe_hole_x: {name: probe_stud, hole_pose: "{stud_pose}", finger_sep_m: 0.030, tip_depth_m: 0.005,
+                       reach_m: 0.014, probed_pose: "{/stud_probed}"}
       - MoveAbs: {name: to_nut_view, pose: "{nut_view}"}
       - CircleLocator: {name: locate_nut, diameter_m: 0.0101, distance_m: "{nut_view_distance_m}",
                         pose: "{nut_pose}"}                          # the threaded hole
       - Pickpart: {name: pick, pose: "{nut_pose}", diameter_m: 0.019, pick_depth_m: -0.003}  # flats along lab Y; pad tips 1 mm above the tray
       - insert_part_spiral_pressed:
           name: insert
-          insert_pose: "{stud_pose}"
+          insert_pose: "{/stud_probed}"
           dz_m: 0.02
           f_touch_n: 4.0           # F_t (raised for the stud's lip)
           f_press_n: 5.0           # F_p (beyond the paper: press before and during the spiral)
@@ -36,7 +47,7 @@ root:
       - MoveAbs: {name: safe, pose: "{x_safe}"}
       - Thread:
           name: thread
-          pose: "{stud_pose}"
+          pose: "{/stud_probed}"
           offset_m: [0, 0, 0.013]  # pad tips ~2.5 mm above the nut bottom, clear of the washer when it seats
           n_flats: 2
           pitch_m: 0.00175
@@ -59,7 +70,7 @@ root:
       # above a seated nut's washer, so the torque that trips the guard is the seat's.
       - Thread:
           name: tighten
-          pose: "{stud_pose}"
+          pose: "{/stud_probed}"
           offset_m: [0, 0, 0.0045] # TCP 4.5 mm above the stud top: pad tips 5 mm above the washer
           n_flats: 2
           pitch_m: 0.00175
@@ -72,6 +83,6 @@ root:
       - torque_audit: {name: torque_audit}
       - OpenGripper: {name: open_after}
       - SetGripperOpen: {name: finger_sep_check, width_m: 0.016}
-      - check_nut_seat: {name: check, stud_pose: "{stud_pose}"}
+      - check_nut_seat: {name: check, stud_pose: "{/stud_probed}"}
       - Verified: {name: verified, evidence: "thread and tighten stopped on their torque limit; nut top at its seat height"}
       - MoveAbs: {name: finish, pose: "{x_safe}"}

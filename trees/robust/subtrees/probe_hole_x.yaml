@@ -1,5 +1,5 @@
 # Beyond the paper: find a hole's centre along base X by touching its walls with the empty
-# fingers, and write it as {/hole_probed}: x and y from the touches (they run along X at the
+# fingers, and write it to probed_pose ({/hole_probed} unless the call says otherwise): x and y from the touches (they run along X at the
 # located hole's y), the height from the located hole, the rotation the TCP had at the touch. Why X only: on this cell the camera's error (hand-eye and intrinsics, the same
 # for every view at the same distance, docs/sensors.md) shifts the located part and the located
 # hole alike. Along Y (along the finger pads) the part is grasped off-centre by that shift and
@@ -9,6 +9,10 @@
 # the same separation, so the fingers' offsets cancel in the midpoint (MidPose); so do the
 # arm's own kinematic and TCP errors, which are the same at the probe and at the insertion a
 # few millimetres above it.
+# The same probe finds a stud's (or a shaft's) axis: open the fingers wider than the stud
+# (finger_sep_m) so that they straddle it; moving +X, the -X finger's inner face meets the stud,
+# moving -X the +X finger's does, and the midpoint is again the centre (trees/robust/nut.yaml,
+# probed_pose "{/stud_probed}").
 subtree: probe_hole_x
 ports:
   hole_pose: Pose            # the located hole (centre at the plate top)
@@ -21,6 +25,7 @@ ports:
   wall_n: 2.0                # a wall when |Fx| exceeds this
   probe_speed_mps: 0.005     # slow: the guard stops within 0.01 mm
   settle_s: 0.3
+  probed_pose: "{/hole_probed}"  # where the centre is written (a stud's probe: "{/stud_probed}")
 root:
   sequence:
     name: probe
@@ -58,4 +63,4 @@ root:
       - MoveRel: {name: off_nx, axis: x, distance_m: 0.002, speed_mps: 0.01}
       - MoveRel: {name: out, axis: z, distance_m: 0.04, speed_mps: 0.05}
       - MidPose: {name: centre, a: "{/wall_px}", b: "{/wall_nx}", max_span_m: "{across_max_m}", pose: "{centre_x}"}
-      - ComposePose: {name: probed, xy: "{centre_x}", z: "{hole_pose}", pose: "{/hole_probed}"}
+      - ComposePose: {name: probed, xy: "{centre_x}", z: "{hole_pose}", pose: "{probed_pose}"}
