@@ -187,21 +187,26 @@ root:
 
 
 def _nut_on_seat(kind: str, stiffness_nm_per_rad: float = 20.0, running_nm: float = 0.05):
-    """Tz on the tool while it turns a gripped nut. 'stiff': the seat's torque grows with the
-    angle turned past where it was let go (a bolted joint); 'loose': the thread's running
-    torque. (The simulated seat instead slips at about the torque that tightened it, which makes
-    the audit knife-edge there: docs/verification.md.)"""
+    """Tz on the tool while it turns a gripped nut, against the angle turned since the start.
+    'stiff': the seat's torque grows with the angle (a bolted joint). 'slipping': a seated nut
+    whose pads slip on its flats, as traced on the simulated cell (seed 670012): 0.38 Nm at
+    once, falling as they slide (0.38 - 1.0 x angle). 'loose': the thread's running torque.
+    'binding': a loose nut whose torque rises as it turns on, as traced (development seed
+    620001: 0.05 Nm, then about 2 Nm/rad)."""
 
     def fn(hal):
         r = DOWN.T @ hal.arm.pose.rotation            # rotation about tool Z since the start
         angle = max(float(np.arctan2(r[1, 0], r[0, 0])), 0.0)
-        tz = stiffness_nm_per_rad * angle if kind == "stiff" else running_nm
+        tz = {"stiff": stiffness_nm_per_rad * angle,
+              "slipping": max(0.38 - 1.0 * angle, 0.0) if angle > 0.002 else 190.0 * angle,
+              "loose": running_nm,
+              "binding": running_nm + 2.0 * angle}[kind]
         return Wrench([0, 0, 0], [0, 0, -tz])         # the seat resists: negative about tool Z
 
     return fn
 
 
-@pytest.mark.parametrize("kind", ["stiff", "loose"])
+@pytest.mark.parametrize("kind", ["stiff", "slipping", "loose", "binding"])
 def test_torque_audit_passes_a_seated_nut_and_fails_one_that_turns_on(write_tree, kind):
     from pathlib import Path
 
@@ -220,11 +225,11 @@ root:
     r = DOWN.T @ hal.arm.pose.rotation
     turned_deg = np.degrees(np.arctan2(r[1, 0], r[0, 0]))
     assert hal.gripper.width_m() > 0.019, "the fingers must let go of the nut, passed or failed"
-    if kind == "stiff":   # 0.4 Nm at 20 Nm/rad: 1.15 deg
+    if kind in ("stiff", "slipping"):   # seated: 0.3 Nm at 20 Nm/rad is 0.86 deg; slipping, at once
         assert result.outcome == "success", result.message
-        assert 1.0 < turned_deg < 2.0, turned_deg
+        assert 0.0 < turned_deg < 1.5, turned_deg
     else:
         assert result.outcome == "failure", result.message
         # the reason is the turn's, not the cleanup's forced failure (executive: the cleanup idiom)
         assert "t/audit/turn_on_check/turn_on failed: 'turn' completed without 'holds' tripping" in result.message
-        assert abs(turned_deg - np.degrees(0.26)) < 0.1, turned_deg
+        assert abs(turned_deg - np.degrees(0.035)) < 0.1, turned_deg   # the whole 2 deg

@@ -3,20 +3,20 @@
 # must still be where the Thread's torque guard tripped, the fingers open to the release width,
 # so they close on the flats at the angle they let go. Close, settle and bias, then turn on in
 # the tightening direction (+ about tool Z), slowly, by at most angle_rad: a seated nut resists
-# with its seat's friction and the guard trips (success); a nut that is not on its seat turns
-# on at its running torque (15 deg lowers an M12 nut 0.07 mm) and the turn completes
-# (failure). Either way the fingers open before the subtree ends, so a failed audit never
+# at once and the guard trips (success); a nut that is not on its seat turns on with the wrist
+# at its running torque and the turn completes (failure). The test is how soon the torque
+# comes, not how high it goes. Either way the fingers open before the subtree ends, so a failed audit never
 # leaves the nut held. Why the Thread's own trip is not proof: a torque spike while turning
 # (faster turns, the pads' friction on the washer) trips it too (docs/verification.md, "The
 # nut's torque audit").
 subtree: torque_audit
 ports:
-  limit_nm: 0.4              # the Thread's Tz_limit. Knife-edge on this cell both ways (docs/verification.md,
-                             # "The nut's torque audit"): a seated nut slips on at its seat friction, about
-                             # the torque that tightened it (0.37-0.40 Nm read), and one seated nut failed
-                             # the audit (seed 660008); at 0.3 Nm a nut 0.31 mm above the washer passed it
-                             # (development seed 620001, both Threads at 1.0 rad/s): a wrong verdict
-  angle_rad: 0.26            # turn on at most 15 deg
+  limit_nm: 0.3              # below the Thread's 0.4 Nm Tz_limit: what a seated nut reads here is capped by
+                             # the grip (the pads slip on its flats at 0.36-0.38 Nm in some trials), so the
+                             # limit sits under that cap (docs/verification.md, "The nut's torque audit")
+  angle_rad: 0.035           # 2 deg: a seated nut reaches the limit within it; a loose one turns on with
+                             # the wrist at its running torque, rising slowly (development seed 620001:
+                             # 0.12-0.17 Nm at 1-2 deg; over 15 deg at 0.3 Nm it passed, a wrong verdict)
   angular_speed_radps: 0.1   # slow: the torque read is the nut's, not the wrist's acceleration
   grip_force_n: 40.0         # the Thread's grip force
 root:
