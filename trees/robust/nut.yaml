@@ -1,12 +1,13 @@
-# Beyond the paper (issues #10, #9): Algorithm 5 (trees/nut.yaml) with the stud's axis found
-# by touch along X before the pick (subtrees/probe_hole_x.yaml, as the robust bearing's hole), a pressed spiral
-# (subtrees/insert_part_spiral_pressed.yaml: press to F_p after the touch, keep pressing while
-# spiralling), followed by a check
-# with the cell's sensors: the thread stopped on its torque limit, the nut resists being turned
-# on (subtrees/torque_audit.yaml), and the nut's top face, touched with the finger tips, is at a
-# seated nut's height above the plate (subtrees/check_nut_seat.yaml). Only a passed check reaches Verified. Paper Algorithm 5: the M12 nut (SLBNR12) onto the stud (SCB12-25 + SPWF12 washer): spiral
-# onto the stud's lead-in with higher forces (the stud's raised lip), then thread until the
-# torque limit. Deviation from the paper's listing: the gripper opens before the safe pose.
+# Beyond the paper (issues #10, #9): Algorithm 5 (trees/nut.yaml) with the stud's axis found by
+# touch along X before the pick (subtrees/probe_hole_x.yaml, as the robust bearing's hole), a
+# pressed spiral (subtrees/insert_part_spiral_pressed.yaml: press to F_p after the touch, keep
+# pressing while spiralling), followed by a check with the cell's sensors: the thread stopped on
+# its torque limit, the nut resists being turned on (subtrees/torque_audit.yaml), and the nut's
+# top face, touched with the finger tips, is at a seated nut's height above the plate
+# (subtrees/check_nut_seat.yaml). Only a passed check reaches Verified. Paper Algorithm 5: the
+# M12 nut (SLBNR12) onto the stud (SCB12-25 + SPWF12 washer): spiral onto the stud's lead-in
+# with higher forces (the stud's raised lip), then thread until the torque limit. Deviation from
+# the paper's listing: the gripper opens before the safe pose.
 tree: nut_robust
 task: nut
 include: [subtrees/probe_hole_x.yaml, subtrees/insert_part_spiral_pressed.yaml, subtrees/check_nut_seat.yaml,

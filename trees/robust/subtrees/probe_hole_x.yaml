@@ -1,14 +1,15 @@
 # Beyond the paper: find a hole's centre along base X by touching its walls with the empty
-# fingers, and write it to probed_pose ({/hole_probed} unless the call says otherwise): x and y from the touches (they run along X at the
-# located hole's y), the height from the located hole, the rotation the TCP had at the touch. Why X only: on this cell the camera's error (hand-eye and intrinsics, the same
-# for every view at the same distance, docs/sensors.md) shifts the located part and the located
-# hole alike. Along Y (along the finger pads) the part is grasped off-centre by that shift and
-# carried to a hole located off by the same shift, so the two cancel; along X (the closing
-# direction) the fingers centre the part, so the hole's error is left whole (traced: 2.1 mm in
-# X, 0.2 mm in Y, bearing seed 70100). The two touches are made with the same two fingers at
-# the same separation, so the fingers' offsets cancel in the midpoint (MidPose); so do the
-# arm's own kinematic and TCP errors, which are the same at the probe and at the insertion a
-# few millimetres above it.
+# fingers, and write it to probed_pose ({/hole_probed} unless the call says otherwise): x and y
+# from the touches (they run along X at the located hole's y), the height from the located hole,
+# the rotation the TCP had at the touch. Why X only: on this cell the camera's error (hand-eye
+# and intrinsics, the same for every view at the same distance, docs/sensors.md) shifts the
+# located part and the located hole alike. Along Y (along the finger pads) the part is grasped
+# off-centre by that shift and carried to a hole located off by the same shift, so the two
+# cancel; along X (the closing direction) the fingers centre the part, so the hole's error is
+# left whole (traced: 2.1 mm in X, 0.2 mm in Y, bearing seed 70100). The two touches are made
+# with the same two fingers at the same separation, so the fingers' offsets cancel in the
+# midpoint (MidPose); so do the arm's own kinematic and TCP errors, which are the same at the
+# probe and at the insertion a few millimetres above it.
 # The same probe finds a stud's (or a shaft's) axis: open the fingers wider than the stud
 # (finger_sep_m) so that they straddle it; moving +X, the -X finger's inner face meets the stud,
 # moving -X the +X finger's does, and the midpoint is again the centre (trees/robust/nut.yaml,
@@ -25,7 +26,7 @@ ports:
   wall_n: 2.0                # a wall when |Fx| exceeds this
   probe_speed_mps: 0.005     # slow: the guard stops within 0.01 mm
   settle_s: 0.3
-  probed_pose: "{/hole_probed}"  # where the centre is written (a stud's probe: "{/stud_probed}")
+  probed_pose: {type: Pose, default: "{/hole_probed}", doc: "the blackboard entry the centre is written to (the nut tree names /stud_probed)"}
 root:
   sequence:
     name: probe

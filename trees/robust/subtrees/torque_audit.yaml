@@ -1,14 +1,14 @@
-# Beyond the paper: a residual-torque audit of a nut that a Thread has just tightened (the
-# "turn on a little and see whether it resists at once" check of fastening audits). The hand
-# must still be where the Thread's torque guard tripped, the fingers open to the release width,
-# so they close on the flats at the angle they let go. Close, settle and bias, then turn on in
-# the tightening direction (+ about tool Z), slowly, by at most angle_rad: a seated nut resists
-# at once and the guard trips (success); a nut that is not on its seat turns on with the wrist
-# at its running torque and the turn completes (failure). The test is how soon the torque
-# comes, not how high it goes. Either way the fingers open before the subtree ends, so a failed audit never
-# leaves the nut held. Why the Thread's own trip is not proof: a torque spike while turning
-# (faster turns, the pads' friction on the washer) trips it too (docs/verification.md, "The
-# nut's torque audit").
+# Beyond the paper: a residual-torque audit of a nut that a Thread has just tightened (the "turn
+# on a little and see whether it resists at once" check of fastening audits). The hand must
+# still be where the Thread's torque guard tripped, the fingers open to the release width, so
+# they close on the flats at the angle they let go. Close, settle and bias, then turn on in the
+# tightening direction (+ about tool Z), slowly, by at most angle_rad: a seated nut resists at
+# once and the guard trips (success); a nut that is not on its seat turns on with the wrist at
+# its running torque and the turn completes (failure). The test is how soon the torque comes,
+# not how high it goes. Either way the fingers open before the subtree ends, so a failed audit
+# never leaves the nut held. Why the Thread's own trip is not proof: a torque spike while
+# turning (faster turns, the pads' friction on the washer) trips it too (docs/verification.md,
+# "The nut's torque audit").
 subtree: torque_audit
 ports:
   limit_nm: 0.3              # below the Thread's 0.4 Nm Tz_limit: what a seated nut reads here is capped by
