@@ -390,7 +390,8 @@ class Thread(GuardedAction):
         "grip_force_n": In(float, 40.0, "grip force", unit="N"),
         "release_width_m": In(float, 0.026, "finger separation when letting go between turns", unit="m",
                               lo=0.0, hi=0.5),
-        "max_steps": In(int, 40, "give up (FAILURE) after this many turns without the limit", lo=1, hi=1000),
+        "max_steps": In(int, 40, "give up (open the fingers, then FAILURE) after this many turns without "
+                        "the limit", lo=1, hi=1000),
         "angular_speed_radps": In(float, 0.5, "wrist speed", unit="rad/s"),
         "approach_angular_speed_radps": In(float, 1.0, "wrist speed on the way to the nut", unit="rad/s"),
         "speed_mps": In(float, 0.05, "linear speed of the moves to the nut and back between turns", unit="m/s"),
@@ -466,8 +467,19 @@ class Thread(GuardedAction):
         self._begun = False
 
 
+class _GiveUp(Phase):
+    """End the node with FAILURE and this message (queued after the phases that make it safe)."""
+
+    def __init__(self, label: str, message: str):
+        self.label, self.message = label, message
+
+    def poll(self, node) -> Status:
+        raise NodeFailure(self.message)
+
+
 class _Regrip(Phase):
-    """Close on the nut again and queue the next turn (or give up after max_steps)."""
+    """Close on the nut again and queue the next turn, or, after max_steps, open the fingers and
+    give up (a failed Thread must not leave the hand clamped on a nut the next node moves away from)."""
 
     def __init__(self, owner: Thread, label: str):
         self.owner, self.label = owner, label
@@ -479,9 +491,15 @@ class _Regrip(Phase):
     def poll(self, node) -> Status:
         status = self._grip.poll(node)
         if status == Status.SUCCESS and not self.owner._done:
-            if self.owner._steps >= self.owner.value("max_steps"):
-                raise NodeFailure(f"torque limit not reached after {self.owner._steps} turns")
-            self.owner._phases.extend(self.owner._turn())
+            owner = self.owner
+            if owner._steps >= owner.value("max_steps"):
+                owner._done = True
+                owner._phases.extend([
+                    GripperMove("release (max_steps)", lambda: owner.value("release_width_m"),
+                                owner.value("release_force_n")),
+                    _GiveUp("give up", f"torque limit not reached after {owner._steps} turns")])
+            else:
+                owner._phases.extend(owner._turn())
         return status
 
     def cancel(self, node) -> None:

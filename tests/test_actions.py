@@ -98,6 +98,7 @@ root:
     result, ex, t = run_yaml(tree, hal)
     assert result.outcome == "failure"
     assert "torque limit not reached after 3 turns" in result.message
+    assert hal.gripper.target > 0.02, "the fingers open before the node fails"
 
 
 def test_pickpart_opens_descends_closes_and_lifts(write_tree):
