@@ -12,6 +12,7 @@ about the TCP. Tool +Z points along the fingers (down when the gripper points do
 from __future__ import annotations
 
 import math
+from typing import Optional
 
 import numpy as np
 from py_trees.common import Status
@@ -400,6 +401,9 @@ class Thread(GuardedAction):
         "accel_mps2": In(float, 0.5, "linear acceleration of every move", unit="m/s^2"),
         "release_force_n": In(float, 20.0, "gripper force limit while releasing", unit="N"),
         "settle_s": In(float, 0.5, "settle before biasing the wrist sensor", unit="s"),
+        "min_grip_width_m": In(float, 0.0, "beyond the paper: after every grip, fail (fingers opened) when they "
+                               "closed narrower than this: the nut is no longer between them; 0 does not "
+                               "check, as the paper", unit="m", lo=0.0, hi=0.5),
         "hold_force_n": In(float, 0.0, "beyond the paper: after a turn that ended with the hand pressing "
                            "down harder than this (Fz < -hold_force_n: the nut did not go down with it) "
                            "the next turn adds no descent; 0 descends pitch x n_flats / 6 every turn, "
@@ -418,9 +422,26 @@ class Thread(GuardedAction):
             ArmMove("to nut", lambda: pose, self.value("speed_mps"), self.value("accel_mps2"),
                     self.value("approach_angular_speed_radps")),
             GripperMove("grip", lambda: 0.0, self.value("grip_force_n")),
+            _CheckHeld(self, "nut in the fingers"),
             Wait("settle + bias", self.value("settle_s"), then=self.hal.ft.bias),
             *self._turn(),
         ]
+
+    def lost_nut(self, when: str) -> Optional[str]:
+        """Why the fingers hold no nut after a grip (closed under min_grip_width_m), else None."""
+        least = self.value("min_grip_width_m")
+        width = self.hal.gripper.width_m()
+        if least > 0.0 and width < least:
+            return (f"no nut in the fingers {when}: they closed to {width * 1e3:.1f} mm "
+                    f"(min_grip_width_m {least * 1e3:.1f} mm)")
+        return None
+
+    def give_up(self, message: str) -> None:
+        """Drop the queued phases after the current one: open the fingers, then fail with ``message``."""
+        self._done = True
+        self._phases = self._phases[: self.phase_index + 1] + [
+            GripperMove("release (giving up)", lambda: self.value("release_width_m"), self.value("release_force_n")),
+            _GiveUp("give up", message)]
 
     def _turn(self) -> list[Phase]:
         angle = math.radians(60.0 * self.value("n_flats"))
@@ -477,6 +498,19 @@ class _GiveUp(Phase):
         raise NodeFailure(self.message)
 
 
+class _CheckHeld(Phase):
+    """After the first grip: give up (fingers opened) when they hold no nut (Thread.min_grip_width_m)."""
+
+    def __init__(self, owner: Thread, label: str):
+        self.owner, self.label = owner, label
+
+    def poll(self, node) -> Status:
+        lost = self.owner.lost_nut("at the first grip")
+        if lost:
+            self.owner.give_up(lost)
+        return Status.SUCCESS
+
+
 class _Regrip(Phase):
     """Close on the nut again and queue the next turn, or, after max_steps, open the fingers and
     give up (a failed Thread must not leave the hand clamped on a nut the next node moves away from)."""
@@ -492,12 +526,11 @@ class _Regrip(Phase):
         status = self._grip.poll(node)
         if status == Status.SUCCESS and not self.owner._done:
             owner = self.owner
-            if owner._steps >= owner.value("max_steps"):
-                owner._done = True
-                owner._phases.extend([
-                    GripperMove("release (max_steps)", lambda: owner.value("release_width_m"),
-                                owner.value("release_force_n")),
-                    _GiveUp("give up", f"torque limit not reached after {owner._steps} turns")])
+            lost = owner.lost_nut(f"after turn {owner._steps}")
+            if lost:
+                owner.give_up(lost)
+            elif owner._steps >= owner.value("max_steps"):
+                owner.give_up(f"torque limit not reached after {owner._steps} turns")
             else:
                 owner._phases.extend(owner._turn())
         return status

@@ -101,6 +101,45 @@ root:
     assert hal.gripper.target > 0.02, "the fingers open before the node fails"
 
 
+def _drops_the_nut_when_first_released(hal):
+    """The nut falls off the stud the first time the fingers open on it (seeds 670016 and 670026
+    at 4232e02: the fingers closed on nothing from the second grip on, for 39 more turns)."""
+    g = hal.gripper
+    if g.object_width is not None and g.target > 0.02 and any(w == 0.0 for _, w in g.commands):
+        g.object_width = None
+    return Wrench([0, 0, 0], [0, 0, 0])
+
+
+@pytest.mark.parametrize("nut_there", [True, False])
+def test_thread_gives_up_when_the_fingers_close_on_no_nut(write_tree, nut_there):
+    tree = write_tree(f"""
+tree: t
+root:
+  Thread: {{pose: {START}, settle_s: 0.0, min_grip_width_m: 0.015, guard: {{MaxTorqueZ: {{limit_nm: 0.4}}}}}}
+""")
+    hal = ScriptedHAL(wrench_fn=_drops_the_nut_when_first_released)
+    hal.gripper.object_width = 0.019 if nut_there else None
+    result, ex, t = run_yaml(tree, hal)
+    assert result.outcome == "failure"
+    when = "after turn 1" if nut_there else "at the first grip"
+    assert f"no nut in the fingers {when}: they closed to 0.0 mm (min_grip_width_m 15.0 mm)" in result.message
+    closes = [w for _, w in hal.gripper.commands if w == 0.0]
+    assert len(closes) == (2 if nut_there else 1), "no turn after the fingers closed on nothing"
+    assert hal.gripper.target > 0.02, "the fingers open before the node fails"
+
+
+def test_thread_without_min_grip_width_turns_on_empty_fingers(write_tree):
+    tree = write_tree(f"""
+tree: t
+root:
+  Thread: {{pose: {START}, max_steps: 4, settle_s: 0.0, guard: {{MaxTorqueZ: {{limit_nm: 0.4}}}}}}
+""")
+    hal = ScriptedHAL(wrench_fn=_drops_the_nut_when_first_released)
+    hal.gripper.object_width = 0.019
+    result, ex, t = run_yaml(tree, hal)
+    assert "torque limit not reached after 4 turns" in result.message  # the paper's Thread: no check
+
+
 def test_pickpart_opens_descends_closes_and_lifts(write_tree):
     tree = write_tree(f"""
 tree: t

@@ -62,6 +62,11 @@ root:
                                    # descent drove the pads 4-5 mm down the flats of a nut that took
                                    # 2-3 turns to catch; their tips then reached the washer 2.7 mm
                                    # before the nut seated). docs/trees.md
+          min_grip_width_m: 0.015  # beyond the paper: the fingers closing under 15 mm hold no nut (its
+                                   # flats are 19 mm: 18.6-21.6 mm at every grip of the 38 assembled
+                                   # trials of 4232e02; the stud is 12). The nuts that fell off the stud
+                                   # at the first release (seeds 670016, 670026) were turned 39 more
+                                   # times on empty fingers, 200 s each; now the Thread fails at once
           guard: {MaxTorqueZ: {name: finger_tight, limit_nm: 0.4}}   # Tz_limit
       - EndedBy: {name: torque_reached, action: thread, ended_by: guard}   # not max_steps
       # beyond the paper: finish with the pads high on the nut. Low on it (above) their tips can
@@ -77,6 +82,7 @@ root:
           pitch_m: 0.00175
           max_steps: 12            # a nut 4 mm high needs 7 turns of 120 deg
           hold_force_n: 5.0
+          min_grip_width_m: 0.015
           guard: {MaxTorqueZ: {name: tight, limit_nm: 0.4}}          # Tz_limit
       - EndedBy: {name: tightened, action: tighten, ended_by: guard}
       # beyond the paper: the tighten's trip is not proof of a seat (a torque spike while turning

@@ -108,7 +108,7 @@
       <input_port name="pitch_m" type="double" default="0.00175">thread pitch (M12 coarse: 1.75 mm) [m]</input_port>
       <input_port name="grip_force_n" type="double" default="40.0">grip force [N]</input_port>
       <input_port name="release_width_m" type="double" default="0.026">finger separation when letting go between turns [m]</input_port>
-      <input_port name="max_steps" type="int" default="40">give up (FAILURE) after this many turns without the limit</input_port>
+      <input_port name="max_steps" type="int" default="40">give up (open the fingers, then FAILURE) after this many turns without the limit</input_port>
       <input_port name="angular_speed_radps" type="double" default="0.5">wrist speed [rad/s]</input_port>
       <input_port name="approach_angular_speed_radps" type="double" default="1.0">wrist speed on the way to the nut [rad/s]</input_port>
       <input_port name="speed_mps" type="double" default="0.05">linear speed of the moves to the nut and back between turns [m/s]</input_port>
@@ -116,6 +116,7 @@
       <input_port name="accel_mps2" type="double" default="0.5">linear acceleration of every move [m/s^2]</input_port>
       <input_port name="release_force_n" type="double" default="20.0">gripper force limit while releasing [N]</input_port>
       <input_port name="settle_s" type="double" default="0.5">settle before biasing the wrist sensor [s]</input_port>
+      <input_port name="min_grip_width_m" type="double" default="0.0">beyond the paper: after every grip, fail (fingers opened) when they closed narrower than this: the nut is no longer between them; 0 does not check, as the paper [m]</input_port>
       <input_port name="hold_force_n" type="double" default="0.0">beyond the paper: after a turn that ended with the hand pressing down harder than this (Fz &lt; -hold_force_n: the nut did not go down with it) the next turn adds no descent; 0 descends pitch x n_flats / 6 every turn, as the paper [N]</input_port>
     </Decorator>
   </TreeNodesModel>
