@@ -7,6 +7,7 @@ the result to the blackboard.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -210,4 +211,71 @@ class PointCloudLocator(PhasedAction):
         return [Wait("settle", self.value("settle_s")), _Scan()]
 
 
-__all__ = ["CircleLocator", "PointCloudLocator"]
+class HexLocator(PhasedAction):
+    """Find a hex nut lying flat near a point (beyond the paper: a nut that fell off the stud)
+    with the palm camera: one look, dark hexagons of the nut's width across flats in the grey
+    image (``perception.find_hexagons``), the nearest to ``around_pose`` that lies between
+    ``exclude_radius_m`` and ``search_radius_m`` of it (in the base XY plane), deprojected at
+    the nominal ``distance_m``. The pose's X axis is normal to the pair of flats whose normal is
+    most nearly square to the line to ``around_pose``, so ``Pickpart`` at it closes the fingers
+    on those flats with both fingers beside the stud, not over it."""
+
+    KIND = "perception"
+    PORTS = {
+        "across_flats_m": In(float, None, "the nut's width across flats", unit="m", lo=0.001, hi=0.2),
+        "distance_m": In(float, None, "distance from the camera to the nut's top face", unit="m", lo=0.01, hi=2.0),
+        "around_pose": In(Pose, None, "where to look for it, base frame (the stud it fell from)"),
+        "exclude_radius_m": In(float, 0.0, "ignore hexagons closer than this to around_pose (a nut still on "
+                               "the stud)", unit="m", lo=0.0, hi=1.0),
+        "search_radius_m": In(float, 0.1, "ignore hexagons farther than this from around_pose", unit="m",
+                              lo=0.001, hi=1.0),
+        "contrast": In(float, 12.0, "how much darker than the local background the nut must be", unit="grey levels",
+                       lo=1.0, hi=255.0),
+        "pose": Out(Pose, "the nut's top face centre, base frame, X normal to a pair of flats"),
+        "settle_s": In(float, 0.2, "wait before the capture", unit="s"),
+    }
+
+    def phases(self) -> list[Phase]:
+        self.found = None
+        return [Wait("settle", self.value("settle_s")), _LookHex()]
+
+
+class _LookHex(Phase):
+    label = "look"
+
+    def poll(self, node: HexLocator) -> Status:
+        frame = node.hal.camera.capture()
+        dist = node.value("distance_m")
+        try:
+            hexagons = perception.find_hexagons(frame.grey, node.value("across_flats_m"), dist, frame.intrinsics,
+                                                contrast=node.value("contrast"))
+        except ValueError as exc:
+            raise NodeFailure(f"hexagon detection failed: {exc}") from None
+        centre = node.value("around_pose").position[:2]
+        lo, hi = node.value("exclude_radius_m"), node.value("search_radius_m")
+        best = None
+        for h in hexagons:
+            pose = perception.hexagon_pose(h, dist, frame)
+            r = float(np.linalg.norm(pose.position[:2] - centre))
+            if lo <= r <= hi and (best is None or r < best[0]):
+                best = (r, h, pose)
+        if best is None:
+            raise NodeFailure(f"no nut ({node.value('across_flats_m') * 1e3:.1f} mm across flats) found "
+                              f"{lo * 1e3:.0f}-{hi * 1e3:.0f} mm from around_pose: {len(hexagons)} hexagons in view")
+        r, h, pose = best
+        # of the three pairs of flats, grasp the one whose normal is most nearly square to the
+        # line to around_pose: the open fingers then stand beside the stud, not on it (traced,
+        # development seed 670016: fingers opened along that line came down on the stud's top)
+        away = pose.position[:2] - centre
+        away = away / max(float(np.linalg.norm(away)), 1e-9)
+        pose = min((perception.hexagon_pose(dataclasses.replace(h, flats_normal_rad=h.flats_normal_rad + k * math.pi / 3),
+                                            dist, frame) for k in (-1, 0, 1)),
+                   key=lambda p: abs(float(p.rotation[:2, 0] @ away)))
+        node.write("pose", pose)
+        node.found = (h, r)
+        node.feedback_message = (f"nut {r * 1e3:.1f} mm from around_pose, flats normal "
+                                 f"{math.degrees(h.flats_normal_rad):+.0f} deg in the image")
+        return Status.SUCCESS
+
+
+__all__ = ["CircleLocator", "HexLocator", "PointCloudLocator"]

@@ -133,3 +133,31 @@ class ComposePose(Node):
         self.feedback_message = (f"({pose.position[0] * 1e3:.1f}, {pose.position[1] * 1e3:.1f}, "
                                  f"{pose.position[2] * 1e3:.1f}) mm")
         return Status.SUCCESS
+
+
+class ShiftByCorrection(Node):
+    """``pose`` moved in base X and Y by ``touched - seen``: the camera's error where a touch
+    measured it, applied to something the same camera located beside it (the robust nut: a nut
+    that fell next to the stud, located from the view the stud was located from, shifted by
+    what the probe found the camera's stud estimate off by)."""
+
+    NEEDS_HAL = False
+    PORTS = {
+        "pose": In(Pose, None, "the camera's estimate to correct"),
+        "seen": In(Pose, None, "where the camera put the reference (for example the located stud)"),
+        "touched": In(Pose, None, "where touch found that reference (for example the probed stud)"),
+        "max_shift_m": In(float, 0.005, "fail if the correction is larger than this (a touch that found "
+                          "something else)", unit="m"),
+        "shifted": Out(Pose, "the corrected pose"),
+    }
+
+    def step(self) -> Status:
+        d = np.asarray(self.value("touched").position, dtype=float) - np.asarray(self.value("seen").position, dtype=float)
+        d[2] = 0.0
+        shift, limit = float(np.linalg.norm(d)), self.value("max_shift_m")
+        if shift > limit:
+            raise NodeFailure(f"the correction is {shift * 1e3:.1f} mm, more than max_shift_m {limit * 1e3:.1f} mm")
+        pose = self.value("pose")
+        self.write("shifted", Pose(np.asarray(pose.position, dtype=float) + d, pose.rotation))
+        self.feedback_message = f"shifted by ({d[0] * 1e3:+.2f}, {d[1] * 1e3:+.2f}) mm"
+        return Status.SUCCESS

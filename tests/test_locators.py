@@ -133,3 +133,51 @@ def test_circle_locator_steps_back_when_nothing_is_in_view(write_tree):
     hal.camera.frame_fn = hole_camera
     result, ex, tree = run_yaml(write_tree(STEP_BACK.replace("step_back_m: 0.10", "step_back_m: 0.0")), hal)
     assert result.outcome == "failure" and "no circle of 36.2 mm" in result.message
+
+
+def _dropped_nut_camera(nut_uv, normal_deg, washer_r_px=38.0):
+    from test_perception import _nut_scene
+
+    def frame(hal):
+        img = _nut_scene(nut_uv, normal_deg, K.fx * 0.019 / 0.125, np.random.default_rng(hal.camera.captures),
+                         washer_r_px=washer_r_px)
+        return CameraFrame(img, np.zeros((K.height, K.width), np.float32), K, hal.arm.tcp_pose(), hal.clock.now_s())
+
+    return frame
+
+
+HEX = """
+tree: t
+root:
+  HexLocator: {name: find, across_flats_m: 0.019, distance_m: 0.125, around_pose: [0.45, 0.17, 0.055, 3.14159265, 0, 0],
+               exclude_radius_m: 0.016, search_radius_m: 0.08, pose: "{nut}", settle_s: 0.0}
+"""
+
+
+@pytest.mark.parametrize("nut_uv", [(520.0, 240.0), (424.0, 330.0)])
+def test_hex_locator_grasps_the_flats_square_to_the_line_to_the_stud(write_tree, nut_uv):
+    """Camera over the stud (image centre); the nut 25-28 mm from it, to the side in u or in v.
+    Of its three flats normals the pose's X is the one most nearly square to the line to the
+    stud, so the open fingers stand beside the stud, not on it."""
+    hal = ScriptedHAL(start=Pose([0.45, 0.17, 0.175], np.diag([1.0, -1.0, -1.0])))
+    hal.camera.frame_fn = _dropped_nut_camera(nut_uv, 10.0)
+    result, ex, tree = run_yaml(write_tree(HEX), hal)
+    assert result.outcome == "unverified", result.message
+    import py_trees
+
+    bb = py_trees.blackboard.Client(name="check")
+    bb.register_key("/nut", access=py_trees.common.Access.READ)
+    pose = bb.get("/nut")
+    away = pose.position[:2] - np.array([0.45, 0.17])
+    assert 0.02 < np.linalg.norm(away) < 0.03
+    cos = abs(pose.rotation[:2, 0] @ away / np.linalg.norm(away))
+    assert cos < math.sin(math.radians(30.0)) + 1e-6, "the closing axis within 30 deg of square to the stud"
+
+
+def test_hex_locator_ignores_a_nut_on_the_stud_and_says_so(write_tree):
+    hal = ScriptedHAL(start=Pose([0.45, 0.17, 0.175], np.diag([1.0, -1.0, -1.0])))
+    # 1.5 mm from the stud: still on it (and covering the washer, which is not drawn)
+    hal.camera.frame_fn = _dropped_nut_camera((K.cx + 5.0, K.cy), 0.0, washer_r_px=0.0)
+    result, ex, tree = run_yaml(write_tree(HEX), hal)
+    assert result.outcome == "failure"
+    assert "no nut (19.0 mm across flats) found 16-80 mm from around_pose: 1 hexagons in view" in result.message

@@ -461,3 +461,49 @@ def test_other_bad_inputs():
         P.icp_locate(pts, pts, method="plane")
     with pytest.raises(ValueError, match="max_iterations"):
         P.icp_locate(pts, pts, max_iterations=0)
+
+
+def _nut_scene(nut_uv, normal_deg, flats_px, rng, washer_uv=(424.0, 240.0), washer_r_px=38.0, chamfer=0.0):
+    """A plate (grey 118) with a dark washer disc and a dark hex nut whose flats normal is at
+    ``normal_deg`` in the image; ``chamfer`` cuts each corner by that share of the side."""
+    img = np.full((K.height, K.width), 118, np.uint8)
+    cv2.circle(img, (int(washer_uv[0]), int(washer_uv[1])), int(washer_r_px), 95, -1)
+    r = flats_px / math.sqrt(3.0)  # circumradius of a hexagon flats_px across its flats
+    pts = []
+    for i in range(6):
+        a = math.radians(normal_deg + 30.0 + 60.0 * i)  # corners lie 30 deg from the flats normals
+        b = math.radians(normal_deg + 30.0 + 60.0 * (i + 1))
+        p, q = np.array([math.cos(a), math.sin(a)]) * r, np.array([math.cos(b), math.sin(b)]) * r
+        pts += [p + chamfer * (q - p), q - chamfer * (q - p)]
+    cv2.fillPoly(img, [np.round(np.array(pts) + nut_uv).astype(np.int32)], 100)
+    return np.clip(img + rng.normal(0.0, 2.0, img.shape), 0, 255).astype(np.uint8)
+
+
+@pytest.mark.parametrize("normal_deg,chamfer", [(0.0, 0.0), (17.0, 0.0), (-25.0, 0.15), (41.0, 0.0)])
+def test_hexagon_found_with_its_flats_normal_and_not_the_washer(normal_deg, chamfer):
+    flats_px = K.fx * 0.019 / 0.125
+    img = _nut_scene((520.0, 300.0), normal_deg, flats_px, np.random.default_rng(3), chamfer=chamfer)
+    found = P.find_hexagons(img, 0.019, 0.125, K)
+    assert len(found) == 1, found  # the washer (a circle of about the same size) is not one
+    h = found[0]
+    assert (h.u, h.v) == pytest.approx((520.0, 300.0), abs=1.0)
+    assert h.flats_px == pytest.approx(flats_px, rel=0.05)
+    want = (math.radians(normal_deg) + math.pi / 6) % (math.pi / 3) - math.pi / 6
+    diff = (h.flats_normal_rad - want + math.pi / 6) % (math.pi / 3) - math.pi / 6
+    assert abs(diff) < math.radians(2.0)
+
+
+def test_hexagon_of_another_size_is_not_a_nut():
+    img = _nut_scene((520.0, 300.0), 10.0, K.fx * 0.024 / 0.125, np.random.default_rng(4))  # an M16 nut
+    assert P.find_hexagons(img, 0.019, 0.125, K) == []
+
+
+def test_hexagon_pose_turns_x_onto_the_flats_normal():
+    cam = Pose([0.45, 0.17, 0.175], np.diag([1.0, -1.0, -1.0]))  # looking down, image u along base +X
+    frame = CameraFrame(np.zeros((K.height, K.width), np.uint8), np.zeros((K.height, K.width), np.float32), K, cam, 0.0)
+    h = P.Hexagon(K.cx + 100.0, K.cy, 66.0, 76.0, math.radians(20.0))
+    pose = P.hexagon_pose(h, 0.125, frame)
+    assert pose.position == pytest.approx([0.45 + 100.0 * 0.125 / K.fx, 0.17, 0.05])
+    assert pose.rotation[:, 2] == pytest.approx([0, 0, -1])  # Z down, as the camera's axis
+    # image +v is base -Y for this camera: the normal at +20 deg in the image is -20 deg in the base
+    assert math.degrees(math.atan2(pose.rotation[1, 0], pose.rotation[0, 0])) == pytest.approx(-20.0)

@@ -64,3 +64,22 @@ def test_robust_bearing_recovers_from_the_jam(jammed_seed):
     assert _events(result, "recover_jam/recover/rock_within/rock/rocking/rock_py", "SUCCESS"), result.message
     assert _events(result, "recover_jam/recover/check_again", "SUCCESS"), result.message
     assert result.outcome == "success" and result.cell_outcome["success"] is True
+
+
+@pytest.fixture(scope="module")
+def dropped_nut(repo_root):
+    """The robust nut with its first insertion moved 30 mm beside the stud (development seed 1):
+    the nut is released upright on the plate, and the first Thread's fingers close on nothing."""
+    off = ["nut_robust/insert/above.offset_m=0.03;0;0"]
+    return run_trial(repo_root / "trees" / "robust" / "nut.yaml", "sim", seed=1, sets=off).result
+
+
+def test_robust_nut_finds_a_dropped_nut_picks_it_again_and_threads_it(dropped_nut):
+    result = dropped_nut
+    first = _events(result, "thread_or_repick/first_attempt/thread", "FAILURE")
+    assert first and "no nut in the fingers" in first[0]["feedback"], result.message
+    for node in ("find_and_rethread/locate_dropped_nut", "find_and_rethread/correct_dropped",
+                 "find_and_rethread/repick_nut", "find_and_rethread/thread_again"):
+        assert _events(result, node, "SUCCESS"), (node, result.message)
+    assert result.outcome == "success" and result.exit_code == 0, result.message
+    assert result.cell_outcome["success"] is True, result.cell_outcome

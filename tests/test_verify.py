@@ -233,3 +233,26 @@ root:
         # the reason is the turn's, not the cleanup's forced failure (executive: the cleanup idiom)
         assert "t/audit/turn_on_check/turn_on failed: 'turn' completed without 'holds' tripping" in result.message
         assert abs(turned_deg - np.degrees(0.035)) < 0.1, turned_deg   # the whole 2 deg
+
+
+SHIFT = """
+tree: t
+root:
+  ShiftByCorrection: {name: fix, pose: [0.480, 0.150, 0.050, 3.14159265, 0, 0], seen: [0.448, 0.171, 0.055, 3.14159265, 0, 0],
+                      touched: [0.450, 0.171, 0.0549, 3.14159265, 0, 0], shifted: "{fixed}", max_shift_m: MAX}
+"""
+
+
+@pytest.mark.parametrize("max_shift_m,ok", [(0.005, True), (0.001, False)])
+def test_shift_by_correction_moves_the_estimate_by_what_the_touch_found(write_tree, max_shift_m, ok):
+    result, ex, tree = run_yaml(write_tree(SHIFT.replace("MAX", str(max_shift_m))), ScriptedHAL())
+    if not ok:
+        assert result.outcome == "failure" and "the correction is 2.0 mm, more than max_shift_m 1.0 mm" in result.message
+        return
+    assert result.outcome == "unverified", result.message
+    import py_trees
+
+    bb = py_trees.blackboard.Client(name="check")
+    bb.register_key("/fixed", access=py_trees.common.Access.READ)
+    fixed = bb.get("/fixed")
+    assert fixed.position == pytest.approx([0.482, 0.150, 0.050])  # X by +2 mm; Z is the estimate's own

@@ -15,12 +15,15 @@ Conventions and measured numbers: ``docs/perception.md``.
 from .clouds import ICP_METHODS, IcpResult, icp_locate, load_cloud, save_cloud, transform_points
 from .image import (
     Circle,
+    Hexagon,
     PerceptionError,
     centre_error_px,
     choose_circle,
     circle_pose,
     expected_radius_px,
     find_circles,
+    find_hexagons,
+    hexagon_pose,
     recentre_delta_base,
     recentre_offset,
 )
@@ -38,6 +41,9 @@ __all__ = [
     "recentre_offset",
     "recentre_delta_base",
     "circle_pose",
+    "Hexagon",
+    "find_hexagons",
+    "hexagon_pose",
     "icp_locate",
     "transform_points",
     "load_cloud",

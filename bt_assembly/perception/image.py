@@ -34,6 +34,9 @@ __all__ = [
     "recentre_offset",
     "recentre_delta_base",
     "circle_pose",
+    "Hexagon",
+    "find_hexagons",
+    "hexagon_pose",
 ]
 
 class PerceptionError(ValueError):
@@ -449,3 +452,95 @@ def circle_pose(
     p_cam = intrinsics.deproject(circle.u, circle.v, z)
     cam = frame.camera_pose
     return Pose(cam.transform_point(p_cam), cam.rotation.copy())
+
+
+# --------------------------------------------------------------------------- hexagons (a nut lying flat)
+
+
+@dataclass(frozen=True)
+class Hexagon:
+    """A hex nut's outline in the image: centre (u, v), width across flats and across corners
+    (pixels), and ``flats_normal_rad``, the image angle (from +u towards +v) of the normal to one
+    pair of flats, in [-pi/6, pi/6) (the outline repeats every 60 deg)."""
+
+    u: float
+    v: float
+    flats_px: float
+    corners_px: float
+    flats_normal_rad: float
+
+
+def find_hexagons(
+    grey: np.ndarray,
+    across_flats_m: float,
+    distance_m: float,
+    intrinsics: Intrinsics,
+    *,
+    size_tolerance: float = 0.15,
+    contrast: float = 12.0,
+    background_px: int = 151,
+) -> list[Hexagon]:
+    """Dark hexagons of the expected size in a grey image (a nut lying on a lighter plate).
+
+    OpenCV: pixels darker than the local background (a ``background_px`` box mean of the
+    blurred image) by more than ``contrast`` grey levels, their outer contours, each contour's
+    convex hull simplified with ``approxPolyDP`` (3 % of the perimeter) and its minimum-area
+    rectangle. A hexagon has 5-7 vertices there, the rectangle's short side is the width across
+    flats (within ``size_tolerance`` of f * s / Z) and the long side over the short one is
+    2 / sqrt(3) = 1.155 for sharp corners (accepted 1.03-1.25: a nut's chamfered corners, seen
+    upright in the simulated cell's images, give 1.06; a circle, such as a washer, 1.00). The
+    rectangle's short side lies along a flats normal (for a regular hexagon the smallest
+    bounding rectangle has a pair of sides on a pair of flats). Sorted by distance from the
+    principal point."""
+    across_flats_m = _positive(across_flats_m, "across_flats_m", "metres")
+    distance_m = _positive(distance_m, "distance_m", "metres")
+    intrinsics = _check_intrinsics(intrinsics)
+    size_tolerance = _positive(size_tolerance, "size_tolerance", "(a fraction)")
+    contrast = _positive(contrast, "contrast", "grey levels")
+    grey = np.asarray(grey)
+    if grey.ndim != 2 or grey.dtype != np.uint8:
+        raise ValueError(f"grey must be a 2-D uint8 image, got shape {grey.shape} dtype {grey.dtype}")
+    k = int(background_px) | 1
+    if k < 3:
+        raise ValueError(f"background_px must be at least 3, got {background_px!r}")
+    expected = _focal_px(intrinsics) * across_flats_m / distance_m
+    blurred = cv2.GaussianBlur(grey, (5, 5), 0)
+    background = cv2.blur(blurred, (k, k))
+    dark = ((background.astype(np.int16) - blurred.astype(np.int16)) > contrast).astype(np.uint8) * 255
+    contours, _ = cv2.findContours(dark, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    found = []
+    for contour in contours:
+        if cv2.contourArea(contour) < 0.25 * expected * expected:
+            continue
+        hull = cv2.convexHull(contour)
+        corners = cv2.approxPolyDP(hull, 0.03 * cv2.arcLength(hull, True), True)
+        (u, v), (w, h), angle_deg = cv2.minAreaRect(hull)
+        short, long_ = min(w, h), max(w, h)
+        if not 5 <= len(corners) <= 7 or short <= 0 or abs(short / expected - 1.0) > size_tolerance:
+            continue
+        if not 1.03 <= long_ / short <= 1.25:
+            continue
+        normal = math.radians(angle_deg) + (0.0 if w <= h else math.pi / 2)
+        normal = (normal + math.pi / 6) % (math.pi / 3) - math.pi / 6
+        m = cv2.moments(hull)
+        if m["m00"] > 0:
+            u, v = m["m10"] / m["m00"], m["m01"] / m["m00"]
+        found.append(Hexagon(float(u), float(v), float(short), float(long_), float(normal)))
+    return sorted(found, key=lambda x: math.hypot(x.u - intrinsics.cx, x.v - intrinsics.cy))
+
+
+def hexagon_pose(hexagon: Hexagon, distance_m: float, frame: CameraFrame) -> Pose:
+    """Base-frame pose of the nut's top face centre (deprojected at ``distance_m``), oriented as
+    the camera turned about its optical axis by the flats normal: its X axis is normal to a pair
+    of flats, so a hand at this pose closes its fingers (along tool X) on the flats."""
+    if not isinstance(hexagon, Hexagon):
+        raise ValueError(f"hexagon must be a Hexagon (find_hexagons' result), got {hexagon!r}")
+    distance_m = _positive(distance_m, "distance_m", "metres")
+    if not isinstance(frame, CameraFrame):
+        raise ValueError(f"frame must be a hal.types.CameraFrame, got {type(frame).__name__}")
+    intrinsics = _check_intrinsics(frame.intrinsics)
+    p_cam = intrinsics.deproject(hexagon.u, hexagon.v, distance_m)
+    cam = frame.camera_pose
+    c, s_ = math.cos(hexagon.flats_normal_rad), math.sin(hexagon.flats_normal_rad)
+    yaw = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+    return Pose(cam.rotation @ p_cam + cam.position, cam.rotation @ yaw)

@@ -46,29 +46,82 @@ root:
           push_max_m: 0.01         # the nut rests on the stud's lead-in: the threads stop it
       - OpenGripper: {name: release}
       - MoveAbs: {name: safe, pose: "{x_safe}"}
-      - Thread:
-          name: thread
-          pose: "{/stud_probed}"
-          offset_m: [0, 0, 0.013]  # pad tips ~2.5 mm above the nut bottom, clear of the washer when it seats
-          n_flats: 2
-          pitch_m: 0.00175
-          angular_speed_radps: 1.0 # twice the default 0.5: the catch takes up to ~14 turns of 120 deg
-                                   # and each is two wrist moves; development seeds 650000-650009:
-                                   # 9/10 assembled, 143-229 s (docs/trees.md, "Robust nut: faster
-                                   # first turns"). The tighten stays at 0.5, and the audit below
-                                   # is what makes a faster turn safe to verify
-          hold_force_n: 5.0        # beyond the paper: once a turn ends pressing the nut harder than
-                                   # this, add no descent until it comes down (the paper's open-loop
-                                   # descent drove the pads 4-5 mm down the flats of a nut that took
-                                   # 2-3 turns to catch; their tips then reached the washer 2.7 mm
-                                   # before the nut seated). docs/trees.md
-          min_grip_width_m: 0.015  # beyond the paper: the fingers closing under 15 mm hold no nut (its
-                                   # flats are 19 mm: 18.6-21.6 mm at every grip of the 38 assembled
-                                   # trials of 4232e02; the stud is 12). The nuts that fell off the stud
-                                   # at the first release (seeds 670016, 670026) were turned 39 more
-                                   # times on empty fingers, 200 s each; now the Thread fails at once
-          guard: {MaxTorqueZ: {name: finger_tight, limit_nm: 0.4}}   # Tz_limit
-      - EndedBy: {name: torque_reached, action: thread, ended_by: guard}   # not max_steps
+      # beyond the paper: a nut that fell off the stud is found on the plate and threaded again
+      # (issue #10's "dropped: relocate and pick again"). The Thread fails at once when its
+      # fingers close on no nut (min_grip_width_m); one further attempt, bounded in time
+      - fallback:
+          name: thread_or_repick
+          children:
+            - sequence:
+                name: first_attempt
+                children:
+                  - Thread:
+                      name: thread
+                      pose: "{/stud_probed}"
+                      offset_m: [0, 0, 0.013]  # pad tips ~2.5 mm above the nut bottom, clear of the washer when it seats
+                      n_flats: 2
+                      pitch_m: 0.00175
+                      angular_speed_radps: 1.0 # twice the default 0.5: the catch takes up to ~14 turns of 120 deg
+                                               # and each is two wrist moves; development seeds 650000-650009:
+                                               # 9/10 assembled, 143-229 s (docs/trees.md, "Robust nut: faster
+                                               # first turns"). The tighten stays at 0.5, and the audit below
+                                               # is what makes a faster turn safe to verify
+                      hold_force_n: 5.0        # beyond the paper: once a turn ends pressing the nut harder than
+                                               # this, add no descent until it comes down (the paper's open-loop
+                                               # descent drove the pads 4-5 mm down the flats of a nut that took
+                                               # 2-3 turns to catch; their tips then reached the washer 2.7 mm
+                                               # before the nut seated). docs/trees.md
+                      min_grip_width_m: 0.015  # beyond the paper: the fingers closing under 15 mm hold no nut (its
+                                               # flats are 19 mm: 18.6-21.6 mm at every grip of the 38 assembled
+                                               # trials of 4232e02; the stud is 12). The nuts that fell off the stud
+                                               # at the first release (seeds 670016, 670026) were turned 39 more
+                                               # times on empty fingers, 200 s each; now the Thread fails at once
+                      guard: {MaxTorqueZ: {name: finger_tight, limit_nm: 0.4}}   # Tz_limit
+                  - EndedBy: {name: torque_reached, action: thread, ended_by: guard}   # not max_steps
+            - timeout:
+                name: repick
+                duration_s: 150        # the first Thread's worst case is 40 turns; this is one
+                                       # look, pick, spiral and a catch (~60 s when it catches)
+                child:
+                  sequence:
+                    name: find_and_rethread
+                    children:
+                      - MoveAbs: {name: to_stud_view_again, pose: "{stud_view}"}
+                      - HexLocator: {name: locate_dropped_nut, across_flats_m: 0.019,
+                                     distance_m: 0.125,      # camera at stud_view to the top of a nut
+                                                             # lying on the plate (sim cell: 175 - 50 mm)
+                                     around_pose: "{/stud_probed}",
+                                     exclude_radius_m: 0.016,  # not the washer (24 mm) and stud
+                                     search_radius_m: 0.08, pose: "{dropped_seen}"}
+                      # the camera's error beside the stud is what the probe found at the stud (along X;
+                      # along Y the probe takes the camera's Y): without it, development seed 1 with the
+                      # nut forced off beside the stud was re-inserted 1.2 mm off the stud and fell again
+                      - ShiftByCorrection: {name: correct_dropped, pose: "{dropped_seen}", seen: "{stud_pose}",
+                                            touched: "{/stud_probed}", shifted: "{dropped_pose}"}
+                      - Pickpart: {name: repick_nut, pose: "{dropped_pose}", diameter_m: 0.019, pick_depth_m: -0.003}
+                      - insert_part_spiral_pressed:
+                          name: insert_again
+                          insert_pose: "{/stud_probed}"
+                          dz_m: 0.02
+                          f_touch_n: 4.0
+                          f_press_n: 5.0
+                          f_drop_n: 4.0
+                          f_insert_n: 2.0
+                          d_max_m: 0.04
+                          push_max_m: 0.01
+                      - OpenGripper: {name: release_again}
+                      - MoveAbs: {name: safe_again, pose: "{x_safe}"}
+                      - Thread:
+                          name: thread_again
+                          pose: "{/stud_probed}"
+                          offset_m: [0, 0, 0.013]
+                          n_flats: 2
+                          pitch_m: 0.00175
+                          angular_speed_radps: 1.0
+                          hold_force_n: 5.0
+                          min_grip_width_m: 0.015
+                          guard: {MaxTorqueZ: {name: finger_tight_again, limit_nm: 0.4}}
+                      - EndedBy: {name: torque_reached_again, action: thread_again, ended_by: guard}
       # beyond the paper: finish with the pads high on the nut. Low on it (above) their tips can
       # reach the washer before the nut does, and the washer's friction on them trips the torque
       # guard with the nut loose on the washer or millimetres above it (robust nut trials at
