@@ -161,8 +161,14 @@ def pulley_outcome(obs: PartObservation, geo: dict, tol: Tolerances, spins_freel
 def nut_outcome(obs: PartObservation, geo: dict, tol: Tolerances, thread: dict) -> dict:
     """Threaded on the stud and touching the washer. ``thread``: NutThread.details()."""
     g = geo["nut"]
-    rel = _frame(obs, obs.position)
+    # countersunk on both faces, a nut threads either way up (sim/threading.py): upside down its
+    # lower face is the top of its own frame, and its tilt is taken from the stud's axis
+    upside_down = bool(thread.get("nut_upside_down", False))
+    lower = obs.position + (g["top_z"] * obs.rotation[:, 2] if upside_down else 0.0)
+    rel = _frame(obs, lower)
     tilt = tilt_rad(obs)
+    if upside_down:
+        tilt = math.pi - tilt
     radial = float(np.hypot(rel[0], rel[1]))
     d = {"tilt_deg": math.degrees(tilt), "radial_offset_m": radial, "seat_gap_m": float(rel[2]),
          "speed_mps": obs.speed_mps, "held": obs.held, **thread}

@@ -24,6 +24,13 @@ the default invweight0 guess the locked 11 g nut blew up when the finger pads op
 A nut that arrives tilted or off-centre never meets the engagement test: it hangs on the
 stud's lip and lead-in or falls, by contact physics alone. Cross-threading is not modelled
 (the paper saw none).
+
+Either face down: the nut is countersunk on both faces (board.yaml), so a nut upside down (its
++Z axis along the stud's -Z, as a nut that fell off the stud lands) threads the same way. Its
+lower face is then its top face in its own frame, its tilt is measured from the stud's axis
+either way up, and since its hinge z then points down, "clockwise from above" is +q_rz: the
+runtime works in the upright-equivalent angle u = sign x q_rz (sign -1 upside down), locks the
+hinges x and y at the nearest multiple of pi, and couples slide z to sign x k x q_rz.
 """
 
 from __future__ import annotations
@@ -99,7 +106,8 @@ class ThreadState:
     engage_count: int = 0
     angle_at_engage_rad: float = 0.0
     seat_angle_rad: float = 0.0
-    turn_ref_rad: float | None = None
+    turn_ref_rad: float | None = None   # in the upright-equivalent angle u (clockwise: u falls)
+    upside_down: bool = False            # the nut's +Z points along the stud's -Z
     # last measured geometry of the nut relative to the stud
     tilt_rad: float = math.nan
     offset_m: float = math.nan
@@ -153,6 +161,8 @@ class NutThread:
         self.friction_per_n = 0.58 * float(cfg.get("pitch_diameter_m", 0.010863)) * self.thread_mu
         self.binding_per_nm = (self.thread_mu * float(cfg.get("pitch_diameter_m", 0.010863))
                                / float(cfg.get("nut_height_m", 0.010)))
+        self.height = float(cfg.get("nut_height_m", 0.010))
+        self._sign = 1.0  # +1 upright, -1 upside down (set at engagement; measure() while free)
         self.seat_clearance = float(cfg["seat_clearance_m"])
         self.disengage_above = float(cfg["disengage_above_m"])
         # MuJoCo's exact constraint diagonal while engaged (docs/sim-board.md, "Threading")
@@ -177,12 +187,16 @@ class NutThread:
         axis_stud = data.site_xmat[self.tip_site].reshape(3, 3)[:, 2]
         tip = data.site_xpos[self.tip_site]
         nut_axis = data.xmat[self.body].reshape(3, 3)[:, 2]
-        p = data.xpos[self.body]  # lower face centre
+        c = float(np.clip(nut_axis @ axis_stud, -1.0, 1.0))
+        s.upside_down = c < 0.0
+        p = data.xpos[self.body]  # the face at the nut frame's origin: its lower face upright
+        if s.upside_down:
+            p = p + self.height * nut_axis  # upside down, the other face is the lower one
         rel = p - tip
         h = float(rel @ axis_stud)
         s.height_above_tip_m = h
         s.offset_m = float(np.linalg.norm(rel - h * axis_stud))
-        s.tilt_rad = float(math.acos(float(np.clip(nut_axis @ axis_stud, -1.0, 1.0))))
+        s.tilt_rad = float(math.acos(abs(c)))
         s.height_above_washer_m = float((p - data.site_xpos[self.washer_site]) @ axis_stud)
 
     def coaxial_on_tip(self) -> bool:
@@ -209,7 +223,9 @@ class NutThread:
                 s.turn_ref_rad = None
                 return
         self.measure(model, data)
-        q_rz = float(data.qpos[self.qadr["nut_rz"]])
+        if not s.engaged:
+            self._sign = -1.0 if s.upside_down else 1.0
+        q_rz = self._sign * float(data.qpos[self.qadr["nut_rz"]])  # u: falls when turned clockwise
         if s.engaged:
             self._track_seat_torque(data)
             if self.friction_per_n > 0.0:
@@ -291,24 +307,30 @@ class NutThread:
         mujoco.mj_forward(model, data)
         self.measure(model, data)
         self._disengage(model, data)
+        self._sign = 1.0  # placed upright
         self._engage(model, data, float(data.qpos[self.qadr["nut_rz"]]))
         # as if it had engaged where a nut rests on the lead-in on its countersink (~1.67 mm
         # below the tip, docs/sim-board.md "Threading"): unscrewing it back up there frees it
         self._engage_height = -0.00167
 
     def _engage(self, model: mujoco.MjModel, data: mujoco.MjData, q_rz: float) -> None:
+        """``q_rz``: the upright-equivalent angle u = sign x hinge z (see the module's docstring)."""
         s = self.state
+        sign = self._sign
         # stud axis in the nut's joint coordinates (slides along the placement frame)
         rot0, pos0 = self._joint_frame(model, data)
         tip = data.site_xpos[self.tip_site]
         stud_local = rot0.T @ (tip - pos0)
         q_z = float(data.qpos[self.qadr["nut_z"]])
+        # square to the stud: hinges x and y at the nearest multiple of pi (0, 0 upright)
+        square = [math.pi * round(float(data.qpos[self.qadr[n]]) / math.pi) for n in ("nut_rx", "nut_ry")]
         for name, value in (("nut_lock_x", stud_local[0]), ("nut_lock_y", stud_local[1]),
-                            ("nut_lock_rx", 0.0), ("nut_lock_ry", 0.0)):
+                            ("nut_lock_rx", square[0]), ("nut_lock_ry", square[1])):
             model.eq_data[self.eq[name], :5] = [value, 0.0, 0.0, 0.0, 0.0]
-        model.eq_data[self.eq[HELIX], :5] = [q_z - self.k * q_rz, self.k, 0.0, 0.0, 0.0]
-        seat = q_rz - (s.height_above_washer_m - self.seat_clearance) / self.k
-        model.jnt_range[self.jnt["nut_rz"]] = [seat, _BIG_RAD]
+        # slide z = c + sign k hinge z, i.e. z = c' + k u: the nut goes down as u falls
+        model.eq_data[self.eq[HELIX], :5] = [q_z - self.k * q_rz, sign * self.k, 0.0, 0.0, 0.0]
+        seat = q_rz - (s.height_above_washer_m - self.seat_clearance) / self.k  # in u
+        model.jnt_range[self.jnt["nut_rz"]] = [seat, _BIG_RAD] if sign > 0 else [-_BIG_RAD, -seat]
         model.dof_frictionloss[self.dof_rz] = self.friction
         # MuJoCo regularises a joint-coupling equality with the SUM of the two joints'
         # invweight0, ignoring the coupling coefficient: with the nut's hinge (1/I ~ 1.5e6)
@@ -351,7 +373,8 @@ class NutThread:
     def turns_since_engage(self, data: mujoco.MjData) -> float:
         if not self.state.ever_engaged:
             return 0.0
-        return (self.state.angle_at_engage_rad - float(data.qpos[self.qadr["nut_rz"]])) / (2.0 * math.pi)
+        u = self._sign * float(data.qpos[self.qadr["nut_rz"]])
+        return (self.state.angle_at_engage_rad - u) / (2.0 * math.pi)
 
     def details(self, data: mujoco.MjData) -> dict:
         s = self.state
@@ -361,6 +384,7 @@ class NutThread:
             "nut_turns_since_engage": self.turns_since_engage(data),
             "nut_offset_from_stud_m": s.offset_m,
             "nut_tilt_rad": s.tilt_rad,
+            "nut_upside_down": s.upside_down,
             "nut_height_above_stud_tip_m": s.height_above_tip_m,
             "nut_height_above_washer_m": s.height_above_washer_m,
             "nut_peak_seat_torque_nm": s.peak_seat_torque_nm,

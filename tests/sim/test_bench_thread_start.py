@@ -13,6 +13,7 @@ import pytest
 from sim.board import BoardRuntime, apply_solver_settings, build_board, load_board_config
 
 CFG = load_board_config()
+TH_SEAT = CFG["threading"]["seat_clearance_m"]
 
 
 def _turn_until_engaged(start_rad: float) -> float:
@@ -60,3 +61,70 @@ def test_nut_engages_where_its_thread_start_meets_the_studs(start_deg):
     turned = _turn_until_engaged(math.radians(start_deg))
     # nominal board: placement and stud yaw 0, so the start offset is the nut's own start angle
     assert math.degrees(turned) == pytest.approx(start_deg, abs=3.0)
+
+
+def test_an_upside_down_nut_engages_and_runs_down_the_stud_as_an_upright_one():
+    """The nut is countersunk on both faces (board.yaml), so a nut that landed upside down (as
+    the ones that fell off the stud did) threads too: the same catch at its start offset, then
+    one pitch down per clockwise turn (hand calculation: 1.75 mm per turn, 0.875 mm in half)."""
+    spec = mujoco.MjSpec()
+    apply_solver_settings(spec)
+    spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
+    info = build_board(spec, "nut", np.random.default_rng(0), perturb=False,
+                       config={"threading": {"nut_thread_start_rad": math.radians(90.0)}})
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    rt = BoardRuntime(m, d, info)
+    th = rt.thread
+    nb = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "nut")
+    rot0 = np.zeros(9)
+    mujoco.mju_quat2Mat(rot0, m.body_quat[nb])
+    height = CFG["parts"]["nut"]["height_m"]
+    # upside down (hinge x at pi), its lower face (its frame's top) on the stud tip
+    top = info.truth["stud_top"].position + np.array([0.0, 0.0, height])
+    local = rot0.reshape(3, 3).T @ (top - m.body_pos[nb])
+    for name, value in zip(("nut_x", "nut_y", "nut_z"), local):
+        d.qpos[th.qadr[name]] = value
+    d.qpos[th.qadr["nut_rx"]] = math.pi
+    mujoco.mj_forward(m, d)
+    for _ in range(300):
+        rt.before_step(m, d)
+        mujoco.mj_step(m, d)
+    assert th.state.upside_down and th.state.tilt_rad < math.radians(2.0)
+    dof = m.jnt_dofadr[th.jnt["nut_rz"]]
+    tilt_dofs = [m.jnt_dofadr[th.jnt[n]] for n in ("nut_rx", "nut_ry")]
+    q = th.qadr["nut_rz"]
+    q0, engaged_at, z_at = d.qpos[q], None, None
+    for _ in range(20000):
+        # clockwise seen from above: hinge z points down now, so +1 rad/s; held square
+        d.qvel[dof] = 1.0
+        d.qvel[tilt_dofs] = 0.0
+        if not th.state.engaged:
+            d.qpos[th.qadr["nut_rx"]], d.qpos[th.qadr["nut_ry"]] = math.pi, 0.0
+        rt.before_step(m, d)
+        mujoco.mj_step(m, d)
+        if th.state.engaged and engaged_at is None:
+            engaged_at, z_at = d.qpos[q] - q0, float(d.xpos[nb][2])
+        if engaged_at is not None and d.qpos[q] - q0 >= engaged_at + math.pi:
+            break
+    assert engaged_at is not None, "never engaged"
+    assert all(w.number == 0 for w in d.warning), "the simulation became unstable"
+    assert math.degrees(engaged_at) == pytest.approx(90.0, abs=3.0)
+    down = z_at - float(d.xpos[nb][2])
+    assert down == pytest.approx(CFG["board"]["stud"]["pitch_m"] / 2.0, rel=0.1), down
+    # then tightened against the washer by a clockwise torque: it stops on the seat and the
+    # cell's predicate calls it assembled, as an upright nut
+    axis = d.site_xmat[th.tip_site].reshape(3, 3)[:, 2]
+    d.qvel[dof] = 0.0
+    for _ in range(15000):
+        d.xfrc_applied[nb, 3:] = -0.3 * axis
+        rt.before_step(m, d)
+        mujoco.mj_step(m, d)
+    assert th.state.engaged and th.state.peak_seat_torque_nm > 0.2
+    assert th.state.height_above_washer_m == pytest.approx(TH_SEAT, abs=2e-4)
+    d.xfrc_applied[nb, 3:] = 0.0
+    for _ in range(50):
+        rt.before_step(m, d)
+        mujoco.mj_step(m, d)
+    out = rt.outcome(m, d)
+    assert out["success"] and out["details"]["nut_upside_down"], out
