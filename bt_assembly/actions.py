@@ -422,10 +422,17 @@ class Thread(GuardedAction):
             ArmMove("to nut", lambda: pose, self.value("speed_mps"), self.value("accel_mps2"),
                     self.value("approach_angular_speed_radps")),
             GripperMove("grip", lambda: 0.0, self.value("grip_force_n")),
-            _CheckHeld(self, "nut in the fingers"),
+            # (an instant phase, and only when asked: the paper's Thread keeps its timing)
+            *([Wait("nut in the fingers", 0.0, then=self._check_first_grip)]
+              if self.value("min_grip_width_m") > 0.0 else []),
             Wait("settle + bias", self.value("settle_s"), then=self.hal.ft.bias),
             *self._turn(),
         ]
+
+    def _check_first_grip(self) -> None:
+        lost = self.lost_nut("at the first grip")
+        if lost:
+            self.give_up(lost)
 
     def lost_nut(self, when: str) -> Optional[str]:
         """Why the fingers hold no nut after a grip (closed under min_grip_width_m), else None."""
@@ -496,19 +503,6 @@ class _GiveUp(Phase):
 
     def poll(self, node) -> Status:
         raise NodeFailure(self.message)
-
-
-class _CheckHeld(Phase):
-    """After the first grip: give up (fingers opened) when they hold no nut (Thread.min_grip_width_m)."""
-
-    def __init__(self, owner: Thread, label: str):
-        self.owner, self.label = owner, label
-
-    def poll(self, node) -> Status:
-        lost = self.owner.lost_nut("at the first grip")
-        if lost:
-            self.owner.give_up(lost)
-        return Status.SUCCESS
 
 
 class _Regrip(Phase):

@@ -223,7 +223,10 @@ class HexLocator(PhasedAction):
     KIND = "perception"
     PORTS = {
         "across_flats_m": In(float, None, "the nut's width across flats", unit="m", lo=0.001, hi=0.2),
-        "distance_m": In(float, None, "distance from the camera to the nut's top face", unit="m", lo=0.01, hi=2.0),
+        "distance_m": In(float, None, "distance from the camera to a plane near the nut's top face (the trees: "
+                         "the cell's view distance of the stud's top)", unit="m", lo=0.01, hi=2.0),
+        "distance_offset_m": In(float, 0.0, "added to distance_m: how much farther than that plane the top face "
+                                "of a nut lying flat is", unit="m", lo=-0.5, hi=0.5),
         "around_pose": In(Pose, None, "where to look for it, base frame (the stud it fell from)"),
         "exclude_radius_m": In(float, 0.0, "ignore hexagons closer than this to around_pose (a nut still on "
                                "the stud)", unit="m", lo=0.0, hi=1.0),
@@ -236,6 +239,11 @@ class HexLocator(PhasedAction):
     }
 
     def phases(self) -> list[Phase]:
+        if self.value("exclude_radius_m") >= self.value("search_radius_m"):
+            raise NodeFailure(f"exclude_radius_m {self.value('exclude_radius_m')} m must be less than "
+                              f"search_radius_m {self.value('search_radius_m')} m")
+        if self.value("distance_m") + self.value("distance_offset_m") <= 0.0:
+            raise NodeFailure("distance_m + distance_offset_m must be positive")
         self.found = None
         return [Wait("settle", self.value("settle_s")), _LookHex()]
 
@@ -245,7 +253,7 @@ class _LookHex(Phase):
 
     def poll(self, node: HexLocator) -> Status:
         frame = node.hal.camera.capture()
-        dist = node.value("distance_m")
+        dist = node.value("distance_m") + node.value("distance_offset_m")
         try:
             hexagons = perception.find_hexagons(frame.grey, node.value("across_flats_m"), dist, frame.intrinsics,
                                                 contrast=node.value("contrast"))
@@ -273,8 +281,8 @@ class _LookHex(Phase):
                    key=lambda p: abs(float(p.rotation[:2, 0] @ away)))
         node.write("pose", pose)
         node.found = (h, r)
-        node.feedback_message = (f"nut {r * 1e3:.1f} mm from around_pose, flats normal "
-                                 f"{math.degrees(h.flats_normal_rad):+.0f} deg in the image")
+        yaw = math.degrees(math.atan2(pose.rotation[1, 0], pose.rotation[0, 0]))
+        node.feedback_message = f"nut {r * 1e3:.1f} mm from around_pose; grasp across flats at yaw {yaw:+.0f} deg"
         return Status.SUCCESS
 
 

@@ -147,7 +147,7 @@ class ShiftByCorrection(Node):
         "seen": In(Pose, None, "where the camera put the reference (for example the located stud)"),
         "touched": In(Pose, None, "where touch found that reference (for example the probed stud)"),
         "max_shift_m": In(float, 0.005, "fail if the correction is larger than this (a touch that found "
-                          "something else)", unit="m"),
+                          "something else)", unit="m", lo=0.0, hi=1.0),
         "shifted": Out(Pose, "the corrected pose"),
     }
 

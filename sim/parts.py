@@ -395,16 +395,21 @@ def add_nut(spec, body, cfg: dict, contact: ContactParams, geoms: GeomSet) -> di
     if d_cs > 0.0 and not 0.0 < c < min(h / 2.0, r_flat - 0.001 - r_bore):
         raise ValueError(f"board.yaml: parts.nut.countersink_diameter_m {d_cs} must lie between the bore "
                          f"({2 * r_bore} m) and the flats, and be less than the nut's height deep")
-    add_box_ring(body, "nut_ring", (0.0, 0.0), (h + c) / 2.0, r_bore, r_flat - 0.001 - r_bore, (h - c) / 2.0,
+    # the bore between the two countersinks
+    add_box_ring(body, "nut_ring", (0.0, 0.0), h / 2.0, r_bore, r_flat - 0.001 - r_bore, (h - 2.0 * c) / 2.0,
                  int(cfg["bore_boxes"]), contact, RGBA_STEEL, geoms, "nut")
     if c > 0.0:
-        # the countersink on the face that meets the stud (ISO 4032: both faces are countersunk
-        # to d_a, 90-120 deg; 90 here): thin boxes whose inner faces form the cone from the
-        # bore at height c down to d_a / 2 at the lower face. They meet only the stud (role
+        # both faces countersunk (ISO 4032: to d_a, 90-120 deg; 90 here), so the nut meets the
+        # stud the same either face down (a nut that fell off lands upside down, and
+        # sim/threading.py threads it): thin boxes whose inner faces form the cones from the
+        # bore at depth c to d_a / 2 at each face. They meet only the stud (role
         # nut_countersink, collision bit 4 like the bore ring); the prism carries the rest.
-        add_cone_boxes(body, "nut_countersink", (0.0, 0.0), r_bore, c, 0.0, False,
-                       int(cfg.get("countersink_boxes", cfg["bore_boxes"])), r_bore + c, contact, RGBA_STEEL,
-                       geoms, "nut_countersink")
+        # Until 2026-12-23 only the lower face had one (the bore ring went up to the top face).
+        n_cs = int(cfg.get("countersink_boxes", cfg["bore_boxes"]))
+        add_cone_boxes(body, "nut_countersink", (0.0, 0.0), r_bore, c, 0.0, False, n_cs, r_bore + c, contact,
+                       RGBA_STEEL, geoms, "nut_countersink")
+        add_cone_boxes(body, "nut_countersink_top", (0.0, 0.0), r_bore, c, h, True, n_cs, r_bore + c, contact,
+                       RGBA_STEEL, geoms, "nut_countersink")
     _geom(body, "nut_bore_visual", mujoco.mjtGeom.mjGEOM_CYLINDER, [r_bore, 0.0002], [0, 0, h + 0.0001],
           rgba=RGBA_DARK, collide=False)
     _set_inertia(body, cfg["mass_kg"], h / 2.0, r_flat * 1.05, r_bore, h)

@@ -30,7 +30,9 @@ Either face down: the nut is countersunk on both faces (board.yaml), so a nut up
 lower face is then its top face in its own frame, its tilt is measured from the stud's axis
 either way up, and since its hinge z then points down, "clockwise from above" is +q_rz: the
 runtime works in the upright-equivalent angle u = sign x q_rz (sign -1 upside down), locks the
-hinges x and y at the nearest multiple of pi, and couples slide z to sign x k x q_rz.
+hinges x and y at the nearest multiple of pi (an upright nut whose hinges have wrapped round by
+2 pi is locked there, not snapped back to 0), couples slide z to sign x k x q_rz, and takes the
+thread start's direction from the nut's frame (mirrored upside down).
 """
 
 from __future__ import annotations
@@ -108,6 +110,7 @@ class ThreadState:
     seat_angle_rad: float = 0.0
     turn_ref_rad: float | None = None   # in the upright-equivalent angle u (clockwise: u falls)
     upside_down: bool = False            # the nut's +Z points along the stud's -Z
+    engaged_sign: float = 1.0            # the sign of u at the last engagement (-1 upside down)
     # last measured geometry of the nut relative to the stud
     tilt_rad: float = math.nan
     offset_m: float = math.nan
@@ -219,6 +222,8 @@ class NutThread:
         s = self.state
         if not s.engaged:
             d = data.xpos[self.body] - data.site_xpos[self.tip_site]
+            if data.xmat[self.body][8] < 0.0:  # upside down: from its lower face, the other one
+                d = d + self.height * data.xmat[self.body].reshape(3, 3)[:, 2]
             if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 1e-4:   # > 10 mm away: nothing to do
                 s.turn_ref_rad = None
                 return
@@ -246,7 +251,14 @@ class NutThread:
         (drawn per trial) from its placement frame, the stud's at its board's x axis."""
         r = data.site_xmat[self.tip_site].reshape(3, 3)
         stud_yaw = math.atan2(r[1, 0], r[0, 0])
-        off = self._placement_yaw + self.thread_start - stud_yaw
+        if self._sign > 0:
+            off = self._placement_yaw + self.thread_start - stud_yaw
+        else:
+            # upside down the start's direction is mirrored: its yaw seen from above is
+            # (its yaw now) = u + const; const from the nut's frame now, whichever axis it turned over
+            c, s_ = math.cos(self.thread_start), math.sin(self.thread_start)
+            start = data.xmat[self.body].reshape(3, 3) @ np.array([c, s_, 0.0])
+            off = math.atan2(start[1], start[0]) - q_rz - stud_yaw
         lo, hi = q_rz + off, self.state.turn_ref_rad + off
         return math.ceil(lo / (2.0 * math.pi)) <= math.floor(hi / (2.0 * math.pi))
 
@@ -350,6 +362,7 @@ class NutThread:
         for eq in self.eq.values():
             data.eq_active[eq] = 1
         s.engaged = True
+        s.engaged_sign = sign
         s.ever_engaged = True
         s.engage_count += 1
         s.angle_at_engage_rad = q_rz
@@ -373,7 +386,7 @@ class NutThread:
     def turns_since_engage(self, data: mujoco.MjData) -> float:
         if not self.state.ever_engaged:
             return 0.0
-        u = self._sign * float(data.qpos[self.qadr["nut_rz"]])
+        u = self.state.engaged_sign * float(data.qpos[self.qadr["nut_rz"]])
         return (self.state.angle_at_engage_rad - u) / (2.0 * math.pi)
 
     def details(self, data: mujoco.MjData) -> dict:

@@ -65,8 +65,11 @@ def test_nut_engages_where_its_thread_start_meets_the_studs(start_deg):
 
 def test_an_upside_down_nut_engages_and_runs_down_the_stud_as_an_upright_one():
     """The nut is countersunk on both faces (board.yaml), so a nut that landed upside down (as
-    the ones that fell off the stud did) threads too: the same catch at its start offset, then
-    one pitch down per clockwise turn (hand calculation: 1.75 mm per turn, 0.875 mm in half)."""
+    the ones that fell off the stud did) threads too. Set down 0.3 mm off the stud's axis it
+    stays within the 0.4 mm engagement window (it rests 0.27 mm off, on the lip, where an upright
+    nut centres: docs/sim-board.md, "Threading"); it catches where its thread start, mirrored (turned over about x: at -90 deg seen from above, so 270 deg of
+    clockwise turn), meets the stud's, then goes one pitch down per clockwise turn (hand
+    calculation: 1.75 mm per turn, 0.875 mm in half), and seats on the washer."""
     spec = mujoco.MjSpec()
     apply_solver_settings(spec)
     spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
@@ -81,7 +84,7 @@ def test_an_upside_down_nut_engages_and_runs_down_the_stud_as_an_upright_one():
     mujoco.mju_quat2Mat(rot0, m.body_quat[nb])
     height = CFG["parts"]["nut"]["height_m"]
     # upside down (hinge x at pi), its lower face (its frame's top) on the stud tip
-    top = info.truth["stud_top"].position + np.array([0.0, 0.0, height])
+    top = info.truth["stud_top"].position + np.array([0.0003, 0.0, height])
     local = rot0.reshape(3, 3).T @ (top - m.body_pos[nb])
     for name, value in zip(("nut_x", "nut_y", "nut_z"), local):
         d.qpos[th.qadr[name]] = value
@@ -91,11 +94,12 @@ def test_an_upside_down_nut_engages_and_runs_down_the_stud_as_an_upright_one():
         rt.before_step(m, d)
         mujoco.mj_step(m, d)
     assert th.state.upside_down and th.state.tilt_rad < math.radians(2.0)
+    assert th.state.offset_m < 0.0004, f"outside the engagement window: {th.state.offset_m * 1e3:.2f} mm off"
     dof = m.jnt_dofadr[th.jnt["nut_rz"]]
     tilt_dofs = [m.jnt_dofadr[th.jnt[n]] for n in ("nut_rx", "nut_ry")]
     q = th.qadr["nut_rz"]
     q0, engaged_at, z_at = d.qpos[q], None, None
-    for _ in range(20000):
+    for _ in range(30000):
         # clockwise seen from above: hinge z points down now, so +1 rad/s; held square
         d.qvel[dof] = 1.0
         d.qvel[tilt_dofs] = 0.0
@@ -109,7 +113,7 @@ def test_an_upside_down_nut_engages_and_runs_down_the_stud_as_an_upright_one():
             break
     assert engaged_at is not None, "never engaged"
     assert all(w.number == 0 for w in d.warning), "the simulation became unstable"
-    assert math.degrees(engaged_at) == pytest.approx(90.0, abs=3.0)
+    assert math.degrees(engaged_at) == pytest.approx(270.0, abs=3.0)
     down = z_at - float(d.xpos[nb][2])
     assert down == pytest.approx(CFG["board"]["stud"]["pitch_m"] / 2.0, rel=0.1), down
     # then tightened against the washer by a clockwise torque: it stops on the seat and the

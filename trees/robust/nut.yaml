@@ -75,21 +75,22 @@ root:
                                                # flats are 19 mm: 18.6-21.6 mm at every grip of the 38 assembled
                                                # trials of 4232e02; the stud is 12). The nuts that fell off the stud
                                                # at the first release (seeds 670016, 670026) were turned 39 more
-                                               # times on empty fingers, 200 s each; now the Thread fails at once
+                                               # times on empty fingers, ~210 s each; now the Thread fails at once
                       guard: {MaxTorqueZ: {name: finger_tight, limit_nm: 0.4}}   # Tz_limit
                   - EndedBy: {name: torque_reached, action: thread, ended_by: guard}   # not max_steps
             - timeout:
                 name: repick
-                duration_s: 150        # the first Thread's worst case is 40 turns; this is one
-                                       # look, pick, spiral and a catch (~60 s when it catches)
+                duration_s: 200        # one look, pick, spiral (~15 s) and thread_again's 30 turns at
+                                       # most (about 5.3 s each)
                 child:
                   sequence:
                     name: find_and_rethread
                     children:
                       - MoveAbs: {name: to_stud_view_again, pose: "{stud_view}"}
                       - HexLocator: {name: locate_dropped_nut, across_flats_m: 0.019,
-                                     distance_m: 0.125,      # camera at stud_view to the top of a nut
-                                                             # lying on the plate (sim cell: 175 - 50 mm)
+                                     distance_m: "{stud_view_distance_m}",  # to the stud's top, and
+                                     distance_offset_m: 0.005,  # a nut lying flat is 5 mm lower: the stud
+                                                                # stands 15 mm above the plate, the nut is 10
                                      around_pose: "{/stud_probed}",
                                      exclude_radius_m: 0.016,  # not the washer (24 mm) and stud
                                      search_radius_m: 0.08, pose: "{dropped_seen}"}
@@ -115,6 +116,10 @@ root:
                           name: thread_again
                           pose: "{/stud_probed}"
                           offset_m: [0, 0, 0.013]
+                          max_steps: 30          # inside the timeout (a Thread cut off by it stops with
+                                                 # the fingers closed; the cleanup below opens them). 20
+                                                 # was too few: the forced drop of tests/test_recovery.py
+                                                 # caught after about 20 turns
                           n_flats: 2
                           pitch_m: 0.00175
                           angular_speed_radps: 1.0
@@ -122,6 +127,9 @@ root:
                           min_grip_width_m: 0.015
                           guard: {MaxTorqueZ: {name: finger_tight_again, limit_nm: 0.4}}
                       - EndedBy: {name: torque_reached_again, action: thread_again, ended_by: guard}
+            - force_failure:           # the re-pick failed or ran out of time: let go, and still fail
+                name: let_go_after_repick
+                child: {OpenGripper: {name: release_after_repick}}
       # beyond the paper: finish with the pads high on the nut. Low on it (above) their tips can
       # reach the washer before the nut does, and the washer's friction on them trips the torque
       # guard with the nut loose on the washer or millimetres above it (robust nut trials at
