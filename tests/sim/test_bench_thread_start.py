@@ -16,7 +16,8 @@ CFG = load_board_config()
 TH_SEAT = CFG["threading"]["seat_clearance_m"]
 
 
-def _turn_until_engaged(start_rad: float) -> float:
+def _nut_on_the_stud(start_rad: float, offset_m=(0.0, 0.0, 0.0)):
+    """Board-only scene with the nut's frame origin at the stud's tip + ``offset_m``."""
     spec = mujoco.MjSpec()
     apply_solver_settings(spec)
     spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
@@ -29,10 +30,14 @@ def _turn_until_engaged(start_rad: float) -> float:
     nb = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "nut")
     rot0 = np.zeros(9)
     mujoco.mju_quat2Mat(rot0, m.body_quat[nb])
-    # coaxial on the stud tip, resting on the lead-in
-    local = rot0.reshape(3, 3).T @ (info.truth["stud_top"].position - m.body_pos[nb])
+    local = rot0.reshape(3, 3).T @ (info.truth["stud_top"].position + np.asarray(offset_m) - m.body_pos[nb])
     for name, value in zip(("nut_x", "nut_y", "nut_z"), local):
         d.qpos[th.qadr[name]] = value
+    return m, d, rt, th, nb
+
+
+def _turn_until_engaged(start_rad: float) -> float:
+    m, d, rt, th, nb = _nut_on_the_stud(start_rad)  # coaxial on the stud tip, resting on the lead-in
     mujoco.mj_forward(m, d)
     for _ in range(300):
         rt.before_step(m, d)
@@ -70,24 +75,8 @@ def test_an_upside_down_nut_engages_and_runs_down_the_stud_as_an_upright_one():
     nut centres: docs/sim-board.md, "Threading"); it catches where its thread start, mirrored (turned over about x: at -90 deg seen from above, so 270 deg of
     clockwise turn), meets the stud's, then goes one pitch down per clockwise turn (hand
     calculation: 1.75 mm per turn, 0.875 mm in half), and seats on the washer."""
-    spec = mujoco.MjSpec()
-    apply_solver_settings(spec)
-    spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
-    info = build_board(spec, "nut", np.random.default_rng(0), perturb=False,
-                       config={"threading": {"nut_thread_start_rad": math.radians(90.0)}})
-    m = spec.compile()
-    d = mujoco.MjData(m)
-    rt = BoardRuntime(m, d, info)
-    th = rt.thread
-    nb = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "nut")
-    rot0 = np.zeros(9)
-    mujoco.mju_quat2Mat(rot0, m.body_quat[nb])
-    height = CFG["parts"]["nut"]["height_m"]
-    # upside down (hinge x at pi), its lower face (its frame's top) on the stud tip
-    top = info.truth["stud_top"].position + np.array([0.0003, 0.0, height])
-    local = rot0.reshape(3, 3).T @ (top - m.body_pos[nb])
-    for name, value in zip(("nut_x", "nut_y", "nut_z"), local):
-        d.qpos[th.qadr[name]] = value
+    # upside down (hinge x at pi), its lower face (its frame's top) on the stud tip, 0.3 mm off
+    m, d, rt, th, nb = _nut_on_the_stud(math.radians(90.0), (0.0003, 0.0, CFG["parts"]["nut"]["height_m"]))
     d.qpos[th.qadr["nut_rx"]] = math.pi
     mujoco.mj_forward(m, d)
     for _ in range(300):
