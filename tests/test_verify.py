@@ -256,3 +256,60 @@ def test_shift_by_correction_moves_the_estimate_by_what_the_touch_found(write_tr
     bb.register_key("/fixed", access=py_trees.common.Access.READ)
     fixed = bb.get("/fixed")
     assert fixed.position == pytest.approx([0.482, 0.150, 0.050])  # X by +2 mm; Z is the estimate's own
+
+
+def _pulley_board(cx, cy, z_plate, pulley_bottom_m, stiffness_npm=2000.0):
+    """The pulley check's scene seen by the wrist: a plate at z_plate and a 32 mm pulley, 10 mm
+    wide, around a shaft at (cx, cy) with its lower face pulley_bottom_m above the plate (0:
+    seated; 0.0515: hanging on the 52 mm shaft's tip). Each finger tip (12 mm below the TCP, half
+    the gripper's width to either side along X) is pushed up by what is under it. A finger whose
+    body (the 50 mm above its tip) enters the pulley's side more than 2 mm below its top face is a
+    sideways collision, which the check must never make: it is recorded in fn.collisions."""
+    top = z_plate + pulley_bottom_m + 0.010
+
+    def fn(hal):
+        p = hal.arm.pose.position
+        tip_z = p[2] - 0.012
+        fz = 0.0
+        for side in (-1.0, 1.0):
+            x = p[0] + side * hal.gripper.width_m() / 2.0
+            on_pulley = (x - cx) ** 2 + (p[1] - cy) ** 2 <= 0.016 ** 2
+            surface = top if on_pulley else z_plate
+            if on_pulley and tip_z < top - 0.002 and tip_z + 0.05 > top - 0.010:
+                fn.collisions.append((round(hal.clock.now_s(), 3), np.round(p, 4).tolist()))
+            fz += stiffness_npm * max(surface - tip_z, 0.0)
+        return Wrench([0, 0, -fz], [0, 0, 0])
+
+    fn.collisions = []
+    return fn
+
+
+@pytest.mark.parametrize("pulley_bottom_m, seated", [(0.0, True), (0.0515, False)])
+def test_pulley_check_passes_a_seated_pulley_and_never_sweeps_into_a_hanging_one(write_tree, pulley_bottom_m, seated):
+    """The robust pulley checks before it tamps (trees/robust/pulley.yaml), so its check meets
+    pulleys still hanging on the shaft's tip. Until 2026-12-24 it rose only 50 mm from the plate
+    touch before moving over the shaft, and the fingers swept a hanging pulley off the shaft
+    (development seed 730005); now it moves over at {clear_z_m} above the shaft's top."""
+    from pathlib import Path
+
+    check = Path(__file__).resolve().parents[1] / "trees" / "robust" / "subtrees" / "check_pulley_seat.yaml"
+    cx, cy, z_plate = 0.52, 0.04, 0.03
+    shaft = [cx, cy, z_plate + 0.052, 3.141592653589793, 0, 0]
+    tree = f"""
+tree: t
+include: [{check}]
+root:
+  sequence:
+    - SetGripperOpen: {{name: fingers, width_m: 0.018}}
+    - check_pulley_seat: {{name: check, shaft_pose: {shaft}}}
+"""
+    board = _pulley_board(cx, cy, z_plate, pulley_bottom_m)
+    hal = ScriptedHAL(start=Pose([0.45, 0.0, 0.2], DOWN), wrench_fn=board)
+    result, ex, built = run_yaml(write_tree(tree), hal)
+    assert board.collisions == [], board.collisions[:3]
+    if seated:
+        assert result.outcome == "unverified", result.message
+        assert "+10.0" in _success_feedback(result, "t/check/seated")
+    else:
+        assert result.outcome == "failure" and "t/check/seated failed" in result.message, result.message
+        assert "+61." in result.message and "outside" in result.message, result.message

@@ -3,7 +3,8 @@
 # spiralling), followed by a
 # check with the cell's sensors: the pulley's top face touched with the finger tips and its
 # height above the plate (touched beside the shaft) compared with the pulley's width
-# (subtrees/check_pulley_seat.yaml). Only a passed check reaches Verified, so `bt-assembly run`
+# (subtrees/check_pulley_seat.yaml). The paper's three tamps and twist run only when that
+# check fails, and are checked again. Only a passed check reaches Verified, so `bt-assembly run`
 # exits 0 only then. The paper's pulley: 32 mm (MBRFA30-2-P6) onto the 6 mm shaft, spiral search,
 # three tamps and a twist. Deviation from the paper's listing: the trees open the gripper
 # before going to the safe pose (moving away while holding would pull the pulley off).
@@ -41,17 +42,29 @@ root:
           push_max_m: 0.025        # keeps the push's target above the cell's workspace floor (z 0.025 m)
       - OpenGripper: {name: release}
       - MoveAbs: {name: safe, pose: "{x_safe}"}
-      - SetGripperOpen: {name: finger_sep, width_m: 0.010}           # d_fingerSep
-      # three tamps along lab Y (perpendicular to the finger opening), then on the shaft
-      - TampWithForceLimit: {name: tamp_minus, pose: "{shaft_pose}", offset_m: [0, -0.010, 0.03], dz_m: 0.06,
-                             guard: {MaxForce: {name: touch, limit_n: 10.0}}}
-      - TampWithForceLimit: {name: tamp_plus, pose: "{shaft_pose}", offset_m: [0, 0.010, 0.03], dz_m: 0.06,
-                             guard: {MaxForce: {name: touch, limit_n: 10.0}}}
-      - TampWithForceLimit: {name: tamp_centre, pose: "{shaft_pose}", offset_m: [0, 0, 0.03], dz_m: 0.06,
-                             guard: {MaxForce: {name: touch, limit_n: 10.0}}}
-      - OpenGripper: {name: open_for_twist}
-      - Twist: {name: twist, pose: "{shaft_pose}", offset_m: [0, 0, -0.012], theta_osc_rad: 0.35, n_osc: 3}
+      # check first; tamp and twist only a pulley the check did not find seated, and check
+      # again. Pushed 25 mm down the shaft at F_i 6 N and released there, the pulley is seated
+      # at the release in most trials (traced on development seeds 730000-730019, docs/trees.md
+      # "Pulley: check before the tamps"); the tamps and the twist cost about 37 s each time
       - SetGripperOpen: {name: finger_sep_check, width_m: 0.018}   # tips on the face, clear of the shaft
-      - check_pulley_seat: {name: check, shaft_pose: "{shaft_pose}"}
+      - fallback:
+          name: seated
+          children:
+            - check_pulley_seat: {name: check, shaft_pose: "{shaft_pose}"}
+            - sequence:
+                name: tamp_and_check
+                children:
+                  - SetGripperOpen: {name: finger_sep, width_m: 0.010}           # d_fingerSep
+                  # three tamps along lab Y (perpendicular to the finger opening), then on the shaft
+                  - TampWithForceLimit: {name: tamp_minus, pose: "{shaft_pose}", offset_m: [0, -0.010, 0.03], dz_m: 0.06,
+                                         guard: {MaxForce: {name: touch, limit_n: 10.0}}}
+                  - TampWithForceLimit: {name: tamp_plus, pose: "{shaft_pose}", offset_m: [0, 0.010, 0.03], dz_m: 0.06,
+                                         guard: {MaxForce: {name: touch, limit_n: 10.0}}}
+                  - TampWithForceLimit: {name: tamp_centre, pose: "{shaft_pose}", offset_m: [0, 0, 0.03], dz_m: 0.06,
+                                         guard: {MaxForce: {name: touch, limit_n: 10.0}}}
+                  - OpenGripper: {name: open_for_twist}
+                  - Twist: {name: twist, pose: "{shaft_pose}", offset_m: [0, 0, -0.012], theta_osc_rad: 0.35, n_osc: 3}
+                  - SetGripperOpen: {name: finger_sep_check_again, width_m: 0.018}
+                  - check_pulley_seat: {name: check_tamped, shaft_pose: "{shaft_pose}"}
       - Verified: {name: verified, evidence: "pulley top at its seat height, touched"}
       - MoveAbs: {name: finish, pose: "{x_safe}"}

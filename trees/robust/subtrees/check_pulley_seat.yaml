@@ -9,13 +9,15 @@ ports:
   pulley_width_m: 0.010      # seated: top face this far above the plate (sim/data/board.yaml)
   seat_tolerance_m: 0.0004   # the seat spec (0.5 mm, sim/data/board.yaml seat_gap_m) less a 0.1 mm guard band
   touch_speed_mps: 0.01      # guarded moves (authors' code: 0.01 m/s)
+  clear_z_m: 0.03            # TCP this far above the shaft top when moving over it: the tips (12 mm below
+                             # the TCP) 18 mm up, clear of a pulley hanging tilted on the tip
 root:
   sequence:
     name: check
     children:
       # the plate, 40 mm from the shaft's axis along lab +Y (clear of the 32 mm pulley); the
       # shaft top is 52 mm above the plate
-      - MoveAbs: {name: over_plate, pose: "{shaft_pose}", offset_m: [0, 0.040, 0.02], speed_mps: 0.1}  # from above the shaft top
+      - MoveAbs: {name: over_plate, pose: "{shaft_pose}", offset_m: [0, 0.040, 0], offset_z_m: "{clear_z_m}", speed_mps: 0.1}  # from above the shaft top
       - MoveAbs: {name: above_plate, pose: "{shaft_pose}", offset_m: [0, 0.040, -0.028], speed_mps: 0.1}
       - BiasWrench: {name: bias_plate, settle_s: 0.3}
       - until:
@@ -24,15 +26,19 @@ root:
           guard: {WrenchThreshold: {name: plate_contact, axis: fz, trip_when: below, limit: -1.0}}  # F_t
           do: {MoveRel: {name: down, delta_m: [0, 0, -0.025], speed_mps: "{touch_speed_mps}"}}
       - MeasureTcp: {name: at_plate, pose: "{/plate_touch}"}
-      - MoveRel: {name: up_plate, delta_m: [0, 0, 0.05], speed_mps: 0.05}
+      # back up to clear height before moving over the shaft: a pulley hanging on the shaft's
+      # tip stands up to ~10 mm above it (more when tilted), and a lateral move with the tips
+      # at the plate touch's height + 50 mm knocked it off the shaft (development seed 730005,
+      # when this check first ran before the tamps)
+      - MoveAbs: {name: up_plate, pose: "{shaft_pose}", offset_m: [0, 0.040, 0], offset_z_m: "{clear_z_m}", speed_mps: 0.05}
       # the pulley's top, from above the shaft top (a pulley hanging on the tip is touched too)
-      - MoveAbs: {name: above_pulley, pose: "{shaft_pose}", offset_m: [0, 0, 0.02], speed_mps: 0.1}
+      - MoveAbs: {name: above_pulley, pose: "{shaft_pose}", offset_z_m: "{clear_z_m}", speed_mps: 0.1}
       - BiasWrench: {name: bias_pulley, settle_s: 0.3}
       - until:
           name: touch_pulley
           on_complete: failure
           guard: {WrenchThreshold: {name: pulley_contact, axis: fz, trip_when: below, limit: -1.0}}  # F_t
-          do: {MoveRel: {name: down, delta_m: [0, 0, -0.058], speed_mps: "{touch_speed_mps}"}}
+          do: {MoveRel: {name: down, delta_m: [0, 0, -0.068], speed_mps: "{touch_speed_mps}"}}
       - MeasureTcp: {name: at_pulley, pose: "{/pulley_touch}"}
       - MoveRel: {name: up_pulley, delta_m: [0, 0, 0.05], speed_mps: 0.05}
       - HeightAbove: {name: seated, pose: "{/pulley_touch}", reference: "{/plate_touch}",
