@@ -9,7 +9,9 @@ ports:
   flange_thickness_m: 0.006  # seated: flange top this far above the plate (sim/data/board.yaml)
   seat_tolerance_m: 0.0004   # the seat spec (0.5 mm, sim/data/board.yaml seat_gap_m) less a 0.1 mm guard band
   level_tolerance_m: 0.00074 # 2 deg over the 24 mm between the touches (the tilt spec) less 0.1 mm
-  touch_speed_mps: 0.005     # choice: slow, so the 2 ms guard stops within 0.01 mm
+  touch_speed_mps: 0.01      # guarded touches (authors' code: 0.01 m/s; 0.005 before 2026-12-24, docs/trees.md
+                             # "Bearing: touches at 10 mm/s"): the plate and flange touches stop alike, so the
+                             # stop distance cancels in the heights compared
 root:
   sequence:
     name: check
