@@ -318,6 +318,7 @@ class PhasedMixin:
         self._phases = self.phases()
         self.phase_index = 0
         self._begun = False
+        self._phase_said: Optional[str] = None  # what the last phase wrote itself, kept as the result
 
     def current_phase(self) -> Optional[Phase]:
         return self._phases[self.phase_index] if self.phase_index < len(self._phases) else None
@@ -326,15 +327,21 @@ class PhasedMixin:
         while True:
             phase = self.current_phase()
             if phase is None:
-                self.feedback_message = "done"
+                # a result the last phase wrote (a locator's "nut 23.1 mm from around_pose") is
+                # what the node reports; otherwise "done"
+                self.feedback_message = self._phase_said or "done"
                 return Status.SUCCESS
             if not self._begun:
                 phase.begin(self)
                 self._begun = True
+            progress = f"{phase.label} ({self.phase_index + 1}/{len(self._phases)})"
+            before = self.feedback_message
             result = phase.poll(self)
-            self.feedback_message = f"{phase.label} ({self.phase_index + 1}/{len(self._phases)})"
+            said = self.feedback_message if self.feedback_message not in (before, progress) else None
+            self.feedback_message = progress
             if result != Status.SUCCESS:
                 return result
+            self._phase_said = said
             self.phase_index += 1
             self._begun = False
             if not self.continue_same_tick(phase):

@@ -38,8 +38,12 @@ class _Look(Phase):
         k = frame.intrinsics
         dia, nominal = node.value("diameter_m"), node.value("distance_m")
         dist = nominal + self.back_m
+        around = node.value("around_pose")
         try:
             circles = perception.find_circles(frame.grey, dia, dist, k)
+            if around is not None:  # only those in the ring about around_pose (base XY)
+                lo, hi = node.value("exclude_radius_m"), node.value("search_radius_m")
+                circles = [c for c in circles if lo <= _xy_distance(perception.circle_pose(c, dist, frame), around) <= hi]
             search = node.value("search_radius_px")
             circle = perception.choose_circle(circles, k, search if search > 0 else None)
         except ValueError as exc:
@@ -66,6 +70,9 @@ class _Look(Phase):
                 return Status.SUCCESS
             r = perception.expected_radius_px(dia, dist, k)
             where = f"at {dist * 1e2:.0f} cm" + (f" (stepped back {self.back_m * 1e2:.0f} cm)" if self.back_m else "")
+            if around is not None:
+                where += (f", {node.value('exclude_radius_m') * 1e3:.0f}-{node.value('search_radius_m') * 1e3:.0f} mm "
+                          "from around_pose")
             raise NodeFailure(f"no circle of {dia * 1e3:.1f} mm (about {r:.0f} px) found {where} "
                               f"in {len(circles)} candidates")
         err = perception.centre_error_px(circle, k)
@@ -89,9 +96,31 @@ class _Look(Phase):
             pose = perception.circle_pose(circle, dist, frame, node.value("depth_from"))
         except ValueError as exc:
             raise NodeFailure(str(exc)) from None
+        if around is not None:
+            pose = _square_to(pose, around)
+            node.feedback_message = f"{_xy_distance(pose, around) * 1e3:.1f} mm from around_pose"
         node.write("pose", pose)
         node.found = (circle, err, self.loop)
         return Status.SUCCESS
+
+
+def _xy_distance(pose: Pose, other: Pose) -> float:
+    return float(np.linalg.norm(pose.position[:2] - other.position[:2]))
+
+
+def _square_to(pose: Pose, around: Pose) -> Pose:
+    """The pose turned about its own Z axis so that its X axis is square (in base XY) to the
+    line from around's position to its own, by the smaller of the two turns that do it."""
+    away = pose.position[:2] - around.position[:2]
+    n = float(np.linalg.norm(away))
+    if n < 1e-9:
+        return pose
+    perp = np.array([-away[1], away[0], 0.0]) / n
+    r = pose.rotation
+    theta = math.atan2(float(perp @ r[:, 1]), float(perp @ r[:, 0]))
+    theta = (theta + math.pi / 2) % math.pi - math.pi / 2  # the fingers close alike either way round
+    c, s_ = math.cos(theta), math.sin(theta)
+    return Pose(pose.position, r @ np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]]))
 
 
 class CircleLocator(PhasedAction):
@@ -100,7 +129,9 @@ class CircleLocator(PhasedAction):
     nearest the image centre, optional re-centring until within tolerance_px; when nothing of
     the size is in view, optionally steps back along the optical axis (step_back_m) for a wider
     view and comes back once it has the circle; the result is a 6-DoF pose (Z along the
-    optical axis) on the blackboard."""
+    optical axis) on the blackboard. With ``around_pose``, only circles in a ring about that
+    point count (a part that fell off a shaft, not the one still on it), and the pose is turned
+    so that ``Pickpart`` closes the fingers square to the line to it."""
 
     KIND = "perception"
     PORTS = {
@@ -120,9 +151,21 @@ class CircleLocator(PhasedAction):
         "step_back_m": In(float, 0.10, "when nothing is found after the retries, move the camera back this far "
                                        "along its axis and look again with the wider view (0: fail)", unit="m", lo=0.0, hi=0.5),
         "max_step_backs": In(int, 1, "at most this many steps back", lo=0, hi=5),
+        "around_pose": In(Pose, None, "when given, only circles whose centre lies exclude_radius_m to "
+                          "search_radius_m from this point (base XY) count, and the pose is turned about its Z so "
+                          "that its X axis (the fingers' closing direction at Pickpart) is square to the line to "
+                          "it: a part that fell from a shaft, picked with both fingers beside the shaft",
+                          required=False),
+        "exclude_radius_m": In(float, 0.0, "with around_pose: ignore circles closer than this to it (a part still "
+                               "on the shaft)", unit="m", lo=0.0, hi=1.0),
+        "search_radius_m": In(float, 0.15, "with around_pose: ignore circles farther than this from it", unit="m",
+                              lo=0.001, hi=1.0),
     }
 
     def phases(self) -> list[Phase]:
+        if self.value("around_pose") is not None and self.value("exclude_radius_m") >= self.value("search_radius_m"):
+            raise NodeFailure(f"exclude_radius_m {self.value('exclude_radius_m')} m must be less than "
+                              f"search_radius_m {self.value('search_radius_m')} m")
         self.found = None
         self.history: list[dict] = []
         return [Wait("settle", self.value("settle_s")), _Look(1)]

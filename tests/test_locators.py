@@ -181,3 +181,66 @@ def test_hex_locator_ignores_a_nut_on_the_stud_and_says_so(write_tree):
     result, ex, tree = run_yaml(write_tree(HEX), hal)
     assert result.outcome == "failure"
     assert "no nut (19.0 mm across flats) found 16-80 mm from around_pose: 1 hexagons in view" in result.message
+
+
+SHAFT = np.array([0.52, 0.04, 0.0])
+
+
+def two_pulleys_camera(hal):
+    """A 32 mm pulley still on the shaft (at SHAFT) and one lying 40 mm from it along -Y,
+    both at the plane 0.15 m below the camera's start."""
+    cam = hal.arm.tcp_pose()
+    circles = []
+    for centre in (SHAFT, SHAFT + [0.0, -0.04, 0.0]):
+        p = cam.rotation.T @ (centre - cam.position)
+        circles.append(perception.Circle(K.fx * p[0] / p[2] + K.cx, K.fy * p[1] / p[2] + K.cy, K.fx * 0.016 / p[2]))
+    grey = perception.synthetic_circle_image(K, circles, np.random.default_rng(hal.camera.captures))
+    return CameraFrame(grey, np.zeros((K.height, K.width), np.float32), K, cam, hal.clock.now_s())
+
+
+AROUND = f"""
+tree: t
+root:
+  CircleLocator: {{name: find, diameter_m: 0.032, distance_m: 0.15, around_pose: [{SHAFT[0]}, {SHAFT[1]}, 0.0, 3.14159265, 0, 0],
+                  exclude_radius_m: EXCLUDE, search_radius_m: 0.15, pose: "{{dropped}}", settle_s: 0.0}}
+"""
+
+
+@pytest.mark.parametrize("exclude_m", [0.018, 0.05])
+def test_circle_locator_around_a_shaft_skips_the_pulley_on_it_and_turns_the_grasp(write_tree, exclude_m):
+    """The camera over the shaft: the pulley still on it is nearest the image centre, the one
+    that fell lies 40 mm away. With around_pose the one on the shaft is excluded, the fallen one
+    is found, and the pose's X axis (the fingers' closing direction) is square to the line to the
+    shaft; with the exclusion wider than 40 mm neither counts, and the failure says so."""
+    hal = ScriptedHAL(start=Pose(SHAFT + [0.0, 0.0, 0.15], np.diag([1.0, -1.0, -1.0])))
+    hal.camera.frame_fn = two_pulleys_camera
+    result, ex, tree = run_yaml(write_tree(AROUND.replace("EXCLUDE", str(exclude_m))), hal)
+    if exclude_m > 0.04:
+        assert result.outcome == "failure", result.message
+        assert "no circle of 32.0 mm" in result.message and "50-150 mm from around_pose" in result.message
+        return
+    assert result.outcome == "unverified", result.message
+    import py_trees
+
+    bb = py_trees.blackboard.Client(name="check")
+    bb.register_key("/dropped", access=py_trees.common.Access.READ)
+    pose = bb.get("/dropped")
+    assert np.linalg.norm(pose.position[:2] - (SHAFT[:2] + [0.0, -0.04])) < 0.0005
+    away = (pose.position[:2] - SHAFT[:2]) / np.linalg.norm(pose.position[:2] - SHAFT[:2])
+    assert abs(pose.rotation[:2, 0] @ away) < 1e-6, "the closing axis square to the line to the shaft"
+    assert pose.rotation[:, 2] == pytest.approx([0, 0, -1])   # still looking down
+    assert "40.0 mm from around_pose" in [e for e in result.events if e["node"] == "t" and e.get("status") == "SUCCESS"][0]["feedback"]
+
+
+def test_circle_locator_without_around_pose_takes_the_circle_nearest_the_centre(write_tree):
+    hal = ScriptedHAL(start=Pose(SHAFT + [0.0, 0.0, 0.15], np.diag([1.0, -1.0, -1.0])))
+    hal.camera.frame_fn = two_pulleys_camera
+    tree = AROUND.replace(f"around_pose: [{SHAFT[0]}, {SHAFT[1]}, 0.0, 3.14159265, 0, 0],", "").replace(
+        "exclude_radius_m: EXCLUDE, search_radius_m: 0.15, ", "")
+    result, ex, _ = run_yaml(write_tree(tree), hal)
+    assert result.outcome == "unverified", result.message
+    import py_trees
+
+    bb = py_trees.blackboard.Client(name="check")
+    bb.register_key("/dropped", access=py_trees.common.Access.READ)
+    assert np.linalg.norm(bb.get("/dropped").position[:2] - SHAFT[:2]) < 0.0005

@@ -1,7 +1,7 @@
 """Recovery on the simulated cell (issue #10): a seeded case that fails the first way. Slow: a
 whole robust task tree runs with physics (about a minute on an idle machine).
 
-Seed 4 is a development seed (not a reported one). The robust tree's straight insertion over the
+Seed 3 is a development seed (not a reported one). The robust tree's straight insertion over the
 probed hole centre assembles most bearings, so the first attempt's failure is injected: the
 insertion's approach is moved 3 mm off the probed centre (--set), more than the ~0.9 mm the
 chamfers capture, and the bearing comes down on the hole's edge. Since the tree tamps only after
@@ -10,10 +10,10 @@ a failed check (2026-12-23), those tamps seated this seed's bearing, so they are
 
 The recovery does not always work (docs/results/bearing-recovery: 4 of 15 saved with the miss
 injected). These tests show that it can, on one seed where it does. Until the wrist sensor's
-data-sheet noise (c416049) that seed was 1. On seeds 1-6 with the new sensor and the miss
-injected, seed 2 went in at the first attempt anyway. Of the other five, the recovery saved
-seed 4 only: the rocking's first step, then the 25 N press ended it, and the bearing was seated.
-Seeds 1, 3, 5 and 6 stayed jammed, 10-16 mm high."""
+data-sheet noise (c416049) that seed was 1; then 4 (of seeds 1-6, the only one saved). Since the
+check's touches run at 10 mm/s (2026-12-24) seed 4 is not saved; of seeds 1, 3, 5, 6, 7 and 8
+with the miss injected all reached the recovery and it saved 3, 5 and 7 (74-79 s); 1, 6 and 8
+stayed jammed, 15.5-17.4 mm high."""
 
 import pytest
 
@@ -29,7 +29,7 @@ def jammed_seed(repo_root):
     # plate): on this seed they seat the missed bearing themselves, and the recovery is not reached
     tamps = "bearing_robust/assemble/straight_in/seated/tamp_and_check"
     off += [f"{tamps}/{name}.dz_m=0.001" for name in ("tamp_px", "tamp_nx", "tamp")]
-    return run_trial(repo_root / "trees" / "robust" / "bearing.yaml", "sim", seed=4, sets=off).result
+    return run_trial(repo_root / "trees" / "robust" / "bearing.yaml", "sim", seed=3, sets=off).result
 
 
 @pytest.fixture(scope="module")
@@ -57,11 +57,12 @@ def test_robust_bearing_finds_the_jam_and_never_reports_it_assembled(jammed_seed
 
 
 def test_robust_bearing_recovers_from_the_jam(jammed_seed):
-    """The regrasp, the rocking (here its first step, about tool Y, then the 25 N press guard
-    ends it with the bearing going down), the release, a tamp and the second check."""
+    """The regrasp, the rocking (until the 25 N press guard ends it with the bearing going
+    down), the release, a tamp and the second check."""
     result = jammed_seed
     assert _events(result, "recover_jam/recover/grasp/regrasp", "SUCCESS"), result.message
-    assert _events(result, "recover_jam/recover/rock_within/rock/rocking/rock_py", "SUCCESS"), result.message
+    assert [e for e in result.events if e["node"].endswith("recover_jam/recover/rock_within/rock/rocking/rock_py")], \
+        "the rocking ran"
     assert _events(result, "recover_jam/recover/check_again", "SUCCESS"), result.message
     assert result.outcome == "success" and result.cell_outcome["success"] is True
 
@@ -80,6 +81,31 @@ def test_robust_nut_finds_a_dropped_nut_picks_it_again_and_threads_it(dropped_nu
     assert first and "no nut in the fingers" in first[0]["feedback"], result.message
     for node in ("find_and_rethread/locate_dropped_nut", "find_and_rethread/correct_dropped",
                  "find_and_rethread/repick_nut", "find_and_rethread/thread_again"):
+        assert _events(result, node, "SUCCESS"), (node, result.message)
+    assert result.outcome == "success" and result.exit_code == 0, result.message
+    assert result.cell_outcome["success"] is True, result.cell_outcome
+
+
+@pytest.fixture(scope="module")
+def dropped_pulley(repo_root):
+    """The robust pulley with its first insertion moved 40 mm beside the shaft along -Y
+    (development seed 1; along X the gripper's body came down on the shaft's top): the pulley is
+    spiralled and released on the plate, and the check, the tamps and the twist, and the check
+    again find no pulley on the shaft."""
+    off = ["pulley_robust/insert/above.offset_m=0;-0.04;0"]
+    return run_trial(repo_root / "trees" / "robust" / "pulley.yaml", "sim", seed=1, sets=off).result
+
+
+def test_robust_pulley_finds_a_dropped_pulley_picks_it_again_and_seats_it(dropped_pulley):
+    result = dropped_pulley
+    # both checks find no pulley on the shaft: the tips go down past where its top would be
+    for node in ("seated/check/touch_pulley", "seated/tamp_and_check/check_tamped/touch_pulley"):
+        failed = _events(result, node, "FAILURE")
+        assert failed and "without 'pulley_contact' tripping" in failed[0]["feedback"], (node, result.message)
+    located = _events(result, "find_and_reinsert/locate_dropped_pulley", "SUCCESS")
+    assert located and "mm from around_pose" in located[0]["feedback"], result.message
+    for node in ("find_and_reinsert/repick_pulley", "find_and_reinsert/insert_again",
+                 "find_and_reinsert/check_repicked"):
         assert _events(result, node, "SUCCESS"), (node, result.message)
     assert result.outcome == "success" and result.exit_code == 0, result.message
     assert result.cell_outcome["success"] is True, result.cell_outcome

@@ -1,9 +1,10 @@
 """The task trees end to end through hal/real/, the real ur_rtde library and the safety layer,
 on the rehearsal cell (sim/rehearsal), with the same verdicts as the same seed on --hal sim.
 
-Real time: each run takes its task's HAL time in wall time (pulley ~60 s, bearing ~25 s,
-nut ~215 s). Seed 1 (seed 0 was the one the rehearsal cell was debugged on), on
-cells/sim-perfect.yaml (see CELL).
+The robust trees (trees/robust/), which check their own result with the cell's sensors, so
+both sides' exit codes say whether the part was assembled. Real time: each run takes its task's
+HAL time in wall time (pulley ~45 s, bearing ~45 s, nut ~150 s). Seed 1 (seed 0 was the one the
+rehearsal cell was debugged on), on cells/sim-perfect.yaml (see CELL).
 """
 
 import json
@@ -29,22 +30,15 @@ SEED = 1
 #: of timing: docs/real-cell.md, "Verdicts on the honest cell (measured)", where the
 #: agreement over other seeds on both cells is reported with the command.
 CELL = "cells/sim-perfect.yaml"
-#: tasks whose result on CELL the rehearsal must match exactly: measured (docs/real-cell.md)
-#: the pulley's seed 1 agreed in every rehearsal on CELL (before and after main's fbf042d) and
-#: on seeds 2-5 (4 of 4), although the rehearsal starts commands 0-140 periods away from --hal
-#: sim, and held in 3 of 3 --hal sim runs with every command 0-3 periods late
-#: (benchmarks/verdict_jitter.py). Not the nut: it agreed 2 of 2 before fbf042d (issue 9's
-#: tapered fingertips: Thread's finger-tight guard now trips through finger friction), then
-#: differed once after it (rehearsal 'loose', nut 0.1 mm above its seat, sim assembled; not
-#: diagnosed). Not the bearing: knife-edge in timing (one period flips seed 1 on --hal sim;
-#: seed 5 differed on both cells).
-ROBUST = ("pulley",)
+#: the tree each task runs on both sides
+TREES = {task: f"trees/robust/{task}.yaml" for task in ("pulley", "bearing", "nut")}
+#: tasks whose result on CELL the rehearsal must match exactly: MEASURED_AGREEMENT
 
 
 def _start_sim_run(task, out):
     """The same tree and seed on --hal sim, at low priority: it runs while the rehearsal (which
     mostly waits on the 2 ms clock) runs, so the test costs the rehearsal's time only."""
-    return subprocess.Popen(["nice", "-n", "10", sys.executable, "-m", "bt_assembly.cli", "run", f"trees/{task}.yaml",
+    return subprocess.Popen(["nice", "-n", "10", sys.executable, "-m", "bt_assembly.cli", "run", TREES[task],
                              "--cell", CELL, "--seed", str(SEED), "--display", "none", "--record", str(out)],
                             cwd=ROOT, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 
@@ -56,7 +50,7 @@ def test_task_on_the_rehearsal_cell_matches_the_simulated_cell(task, tmp_path):
     sim = _start_sim_run(task, tmp_path / "sim")
     try:
         with Rehearsal(task, SEED, tmp_path, cell=CELL) as r:
-            p = r.run(f"trees/{task}.yaml", record=tmp_path / "real", timeout_s=900)
+            p = r.run(TREES[task], record=tmp_path / "real", timeout_s=900)
             outcome = r.control.call("outcome")["outcome"]
             log = "\n".join(r.control.call("log")["log"])
         _, sim_err = sim.communicate(timeout=900)
@@ -72,7 +66,7 @@ def test_task_on_the_rehearsal_cell_matches_the_simulated_cell(task, tmp_path):
     assert real["hal"] == "real+safety"
     line = next((x for x in p.stderr.splitlines() if x.startswith("outcome:")), "")
     same = (p.returncode, outcome["success"]) == (sim_code, sim_success)
-    if task not in ROBUST and not same:
+    if task not in MUST_MATCH and not same:
         # measured (docs/real-cell.md): the bearing's verdict is chaotic in the start period of
         # a motion - on --hal sim, seed 1, starting the tilt-in's sideways shift ONE period
         # later flips it - and a real-time run cannot be lock-step with the simulation; the

@@ -4,8 +4,9 @@
 # check with the cell's sensors: the pulley's top face touched with the finger tips and its
 # height above the plate (touched beside the shaft) compared with the pulley's width
 # (subtrees/check_pulley_seat.yaml). The paper's three tamps and twist run only when that
-# check fails, and are checked again. Only a passed check reaches Verified, so `bt-assembly run`
-# exits 0 only then. The paper's pulley: 32 mm (MBRFA30-2-P6) onto the 6 mm shaft, spiral search,
+# check fails, and are checked again; when that fails too, a pulley that fell off the shaft is
+# looked for around it, picked, inserted and checked once more (repick). Only a passed check
+# reaches Verified, so `bt-assembly run` exits 0 only then. The paper's pulley: 32 mm (MBRFA30-2-P6) onto the 6 mm shaft, spiral search,
 # three tamps and a twist. Deviation from the paper's listing: the trees open the gripper
 # before going to the safe pose (moving away while holding would pull the pulley off).
 tree: pulley_robust
@@ -66,5 +67,42 @@ root:
                   - Twist: {name: twist, pose: "{shaft_pose}", offset_m: [0, 0, -0.012], theta_osc_rad: 0.35, n_osc: 3}
                   - SetGripperOpen: {name: finger_sep_check_again, width_m: 0.018}
                   - check_pulley_seat: {name: check_tamped, shaft_pose: "{shaft_pose}"}
+            # beyond the paper: a pulley that fell off the shaft (the simulator's `dropped`, the
+            # paper's commonest pulley failure) is looked for on the plate around the shaft, picked
+            # up again, inserted and checked once more; one attempt, bounded in HAL time
+            - timeout:
+                name: repick
+                duration_s: 120        # look, pick, spiral (~12 s), release and check: ~60 s
+                child:
+                  sequence:
+                    name: find_and_reinsert
+                    children:
+                      - MoveAbs: {name: to_shaft_view_again, pose: "{shaft_view}"}
+                      # a pulley lying flat: its top 10 mm above the plate, 42 mm below the shaft's
+                      # top (52 mm above the plate, sim/data/board.yaml), to which the view distance is
+                      - Script: {name: dropped_distance, code: "dropped_distance_m := shaft_view_distance_m + 0.042"}
+                      - CircleLocator: {name: locate_dropped_pulley, diameter_m: 0.032, distance_m: "{dropped_distance_m}",
+                                        around_pose: "{shaft_pose}",
+                                        exclude_radius_m: 0.018,   # not one still on the shaft (16 mm + the shaft's 3 mm, less 1)
+                                        search_radius_m: 0.15, pose: "{dropped_pose}"}
+                      - Pickpart: {name: repick_pulley, pose: "{dropped_pose}", diameter_m: 0.032, pick_depth_m: -0.003}
+                      - insert_part_spiral_pressed:
+                          name: insert_again
+                          insert_pose: "{shaft_pose}"
+                          dz_m: 0.02
+                          f_touch_n: 1.0
+                          f_press_n: 2.0
+                          f_drop_n: 1.0
+                          f_insert_n: 6.0
+                          d_max_m: 0.06
+                          push_max_m: 0.025
+                      - OpenGripper: {name: release_again}
+                      - MoveAbs: {name: safe_again, pose: "{x_safe}"}
+                      - SetGripperOpen: {name: finger_sep_repicked, width_m: 0.018}
+                      - check_pulley_seat: {name: check_repicked, shaft_pose: "{shaft_pose}"}
+            # the re-pick failed or ran out of time: let go, and still fail
+            - force_failure:
+                name: let_go
+                child: {OpenGripper: {name: release_after_failure}}
       - Verified: {name: verified, evidence: "pulley top at its seat height, touched"}
       - MoveAbs: {name: finish, pose: "{x_safe}"}
