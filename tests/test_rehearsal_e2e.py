@@ -32,7 +32,9 @@ SEED = 1
 CELL = "cells/sim-perfect.yaml"
 #: the tree each task runs on both sides
 TREES = {task: f"trees/robust/{task}.yaml" for task in ("pulley", "bearing", "nut")}
-#: tasks whose result on CELL the rehearsal must match exactly: MEASURED_AGREEMENT
+#: tasks whose result on CELL the rehearsal must match exactly (being measured for the robust
+#: trees: docs/real-cell.md)
+MUST_MATCH = ("pulley",)
 
 
 def _start_sim_run(task, out):
