@@ -38,7 +38,7 @@ class _Look(Phase):
         k = frame.intrinsics
         dia, nominal = node.value("diameter_m"), node.value("distance_m")
         dist = nominal + self.back_m
-        around = node.value("around_pose")
+        around = node.value("around_pose") if "around_pose" in node.PORTS else None
         try:
             circles = perception.find_circles(frame.grey, dia, dist, k)
             if around is not None:  # only those in the ring about around_pose (base XY)
@@ -129,9 +129,8 @@ class CircleLocator(PhasedAction):
     nearest the image centre, optional re-centring until within tolerance_px; when nothing of
     the size is in view, optionally steps back along the optical axis (step_back_m) for a wider
     view and comes back once it has the circle; the result is a 6-DoF pose (Z along the
-    optical axis) on the blackboard. With ``around_pose``, only circles in a ring about that
-    point count (a part that fell off a shaft, not the one still on it), and the pose is turned
-    so that ``Pickpart`` closes the fingers square to the line to it."""
+    optical axis) on the blackboard. ``CircleLocatorNear`` is the same with a ring about a
+    point."""
 
     KIND = "perception"
     PORTS = {
@@ -151,24 +150,35 @@ class CircleLocator(PhasedAction):
         "step_back_m": In(float, 0.10, "when nothing is found after the retries, move the camera back this far "
                                        "along its axis and look again with the wider view (0: fail)", unit="m", lo=0.0, hi=0.5),
         "max_step_backs": In(int, 1, "at most this many steps back", lo=0, hi=5),
-        "around_pose": In(Pose, None, "when given, only circles whose centre lies exclude_radius_m to "
-                          "search_radius_m from this point (base XY) count, and the pose is turned about its Z so "
-                          "that its X axis (the fingers' closing direction at Pickpart) is square to the line to "
-                          "it: a part that fell from a shaft, picked with both fingers beside the shaft",
-                          required=False),
-        "exclude_radius_m": In(float, 0.0, "with around_pose: ignore circles closer than this to it (a part still "
-                               "on the shaft)", unit="m", lo=0.0, hi=1.0),
-        "search_radius_m": In(float, 0.15, "with around_pose: ignore circles farther than this from it", unit="m",
+    }
+
+    def phases(self) -> list[Phase]:
+        self.found = None
+        self.history: list[dict] = []
+        return [Wait("settle", self.value("settle_s")), _Look(1)]
+
+
+class CircleLocatorNear(CircleLocator):
+    """CircleLocator for a part lying near a point (beyond the paper: a pulley that fell off the
+    shaft): only circles whose centre lies ``exclude_radius_m`` to ``search_radius_m`` from
+    ``around_pose`` (base XY) count, so the part still on the shaft is not taken, and the pose is
+    turned about its Z so that its X axis, the fingers' closing direction at ``Pickpart``, is
+    square to the line to ``around_pose``: both fingers come down beside the shaft, not on it."""
+
+    PORTS = {
+        **CircleLocator.PORTS,
+        "around_pose": In(Pose, None, "where to look for it, base frame (the shaft it fell from)"),
+        "exclude_radius_m": In(float, 0.0, "ignore circles closer than this to around_pose (a part still on "
+                               "the shaft)", unit="m", lo=0.0, hi=1.0),
+        "search_radius_m": In(float, 0.15, "ignore circles farther than this from around_pose", unit="m",
                               lo=0.001, hi=1.0),
     }
 
     def phases(self) -> list[Phase]:
-        if self.value("around_pose") is not None and self.value("exclude_radius_m") >= self.value("search_radius_m"):
+        if self.value("exclude_radius_m") >= self.value("search_radius_m"):
             raise NodeFailure(f"exclude_radius_m {self.value('exclude_radius_m')} m must be less than "
                               f"search_radius_m {self.value('search_radius_m')} m")
-        self.found = None
-        self.history: list[dict] = []
-        return [Wait("settle", self.value("settle_s")), _Look(1)]
+        return super().phases()
 
 
 class _Scan(Phase):
@@ -329,4 +339,4 @@ class _LookHex(Phase):
         return Status.SUCCESS
 
 
-__all__ = ["CircleLocator", "HexLocator", "PointCloudLocator"]
+__all__ = ["CircleLocator", "CircleLocatorNear", "HexLocator", "PointCloudLocator"]

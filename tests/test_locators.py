@@ -201,15 +201,15 @@ def two_pulleys_camera(hal):
 AROUND = f"""
 tree: t
 root:
-  CircleLocator: {{name: find, diameter_m: 0.032, distance_m: 0.15, around_pose: [{SHAFT[0]}, {SHAFT[1]}, 0.0, 3.14159265, 0, 0],
+  CircleLocatorNear: {{name: find, diameter_m: 0.032, distance_m: 0.15, around_pose: [{SHAFT[0]}, {SHAFT[1]}, 0.0, 3.14159265, 0, 0],
                   exclude_radius_m: EXCLUDE, search_radius_m: 0.15, pose: "{{dropped}}", settle_s: 0.0}}
 """
 
 
 @pytest.mark.parametrize("exclude_m", [0.018, 0.05])
-def test_circle_locator_around_a_shaft_skips_the_pulley_on_it_and_turns_the_grasp(write_tree, exclude_m):
+def test_circle_locator_near_a_shaft_skips_the_pulley_on_it_and_turns_the_grasp(write_tree, exclude_m):
     """The camera over the shaft: the pulley still on it is nearest the image centre, the one
-    that fell lies 40 mm away. With around_pose the one on the shaft is excluded, the fallen one
+    that fell lies 40 mm away. CircleLocatorNear excludes the one on the shaft, the fallen one
     is found, and the pose's X axis (the fingers' closing direction) is square to the line to the
     shaft; with the exclusion wider than 40 mm neither counts, and the failure says so."""
     hal = ScriptedHAL(start=Pose(SHAFT + [0.0, 0.0, 0.15], np.diag([1.0, -1.0, -1.0])))
@@ -232,11 +232,11 @@ def test_circle_locator_around_a_shaft_skips_the_pulley_on_it_and_turns_the_gras
     assert "40.0 mm from around_pose" in [e for e in result.events if e["node"] == "t" and e.get("status") == "SUCCESS"][0]["feedback"]
 
 
-def test_circle_locator_without_around_pose_takes_the_circle_nearest_the_centre(write_tree):
+def test_circle_locator_takes_the_circle_nearest_the_centre(write_tree):
     hal = ScriptedHAL(start=Pose(SHAFT + [0.0, 0.0, 0.15], np.diag([1.0, -1.0, -1.0])))
     hal.camera.frame_fn = two_pulleys_camera
     tree = AROUND.replace(f"around_pose: [{SHAFT[0]}, {SHAFT[1]}, 0.0, 3.14159265, 0, 0],", "").replace(
-        "exclude_radius_m: EXCLUDE, search_radius_m: 0.15, ", "")
+        "exclude_radius_m: EXCLUDE, search_radius_m: 0.15, ", "").replace("CircleLocatorNear", "CircleLocator")
     result, ex, _ = run_yaml(write_tree(tree), hal)
     assert result.outcome == "unverified", result.message
     import py_trees

@@ -81,10 +81,10 @@ root:
                       # a pulley lying flat: its top 10 mm above the plate, 42 mm below the shaft's
                       # top (52 mm above the plate, sim/data/board.yaml), to which the view distance is
                       - Script: {name: dropped_distance, code: "dropped_distance_m := shaft_view_distance_m + 0.042"}
-                      - CircleLocator: {name: locate_dropped_pulley, diameter_m: 0.032, distance_m: "{dropped_distance_m}",
-                                        around_pose: "{shaft_pose}",
-                                        exclude_radius_m: 0.018,   # not one still on the shaft (16 mm + the shaft's 3 mm, less 1)
-                                        search_radius_m: 0.15, pose: "{dropped_pose}"}
+                      - CircleLocatorNear: {name: locate_dropped_pulley, diameter_m: 0.032, distance_m: "{dropped_distance_m}",
+                                            around_pose: "{shaft_pose}",
+                                            exclude_radius_m: 0.018,   # not one still on the shaft (16 mm + the shaft's 3 mm, less 1)
+                                            search_radius_m: 0.15, pose: "{dropped_pose}"}
                       - Pickpart: {name: repick_pulley, pose: "{dropped_pose}", diameter_m: 0.032, pick_depth_m: -0.003}
                       - insert_part_spiral_pressed:
                           name: insert_again
