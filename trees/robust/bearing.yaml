@@ -46,10 +46,10 @@ root:
       - MoveAbs: {name: to_hole_view, pose: "{hole_view}"}
       - CircleLocator: {name: locate_hole, diameter_m: 0.0362, distance_m: "{hole_view_distance_m}",
                         pose: "{hole_pose}"}
-      # walls touched at 10 mm/s (the subtree's default, 5 mm/s, stays for the nut's stud): both
-      # touches stop alike, so the stop distance cancels in the midpoint (docs/trees.md,
-      # "Bearing: touches at 10 mm/s")
-      - probe_hole_x: {name: probe_hole, hole_pose: "{hole_pose}", probe_speed_mps: 0.01}
+      # walls touched at the subtree's 5 mm/s: at 10 mm/s (e1af40c) the robust bearing assembled
+      # 94/100 on fresh seeds 750000-750099, and 5 of its 6 failures assembled at 5 mm/s
+      # (docs/trees.md, "Bearing: touches at 10 mm/s")
+      - probe_hole_x: {name: probe_hole, hole_pose: "{hole_pose}"}
       # the TCP 6 mm above the flange's top (pick_depth_m -0.006; the paper's listing leaves
       # z_pick open, this tree had 0): the finger tips, 12 mm below the TCP, are then level with
       # the flange's lower face, not 6 mm below it, so nothing but the bearing stops the
