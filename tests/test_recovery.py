@@ -11,9 +11,9 @@ a failed check (2026-12-23), those tamps seated this seed's bearing, so they are
 The recovery does not always work (docs/results/bearing-recovery: 4 of 15 saved with the miss
 injected). These tests show that it can, on one seed where it does. Until the wrist sensor's
 data-sheet noise (c416049) that seed was 1; then 4 (of seeds 1-6, the only one saved). Since the
-check's touches run at 10 mm/s (2026-12-24) seed 4 is not saved; of seeds 1, 3, 5, 6, 7 and 8
-with the miss injected all reached the recovery and it saved 3, 5 and 7 (74-79 s); 1, 6 and 8
-stayed jammed, 15.5-17.4 mm high."""
+check's touches run at 10 mm/s (2026-12-24) seed 4 is not saved. With the probe at 10 mm/s too
+(e1af40c), of seeds 1, 3, 5, 6, 7 and 8 the recovery saved 3, 5 and 7; with the probe back at
+5 mm/s (c1e19ed) it saved 3 (75.6 s) and not 4 or 5 (stayed jammed, 15-18 mm high)."""
 
 import pytest
 
