@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -38,11 +39,12 @@ class _Look(Phase):
         k = frame.intrinsics
         dia, nominal = node.value("diameter_m"), node.value("distance_m")
         dist = nominal + self.back_m
-        around = node.value("around_pose") if "around_pose" in node.PORTS else None
+        ring = node.ring()  # (around_pose, exclude, search) or None
+        around = ring[0] if ring else None
         try:
             circles = perception.find_circles(frame.grey, dia, dist, k)
-            if around is not None:  # only those in the ring about around_pose (base XY)
-                lo, hi = node.value("exclude_radius_m"), node.value("search_radius_m")
+            if ring:  # only those in the ring about around_pose (base XY)
+                lo, hi = ring[1], ring[2]
                 circles = [c for c in circles if lo <= _xy_distance(perception.circle_pose(c, dist, frame), around) <= hi]
             search = node.value("search_radius_px")
             circle = perception.choose_circle(circles, k, search if search > 0 else None)
@@ -70,9 +72,8 @@ class _Look(Phase):
                 return Status.SUCCESS
             r = perception.expected_radius_px(dia, dist, k)
             where = f"at {dist * 1e2:.0f} cm" + (f" (stepped back {self.back_m * 1e2:.0f} cm)" if self.back_m else "")
-            if around is not None:
-                where += (f", {node.value('exclude_radius_m') * 1e3:.0f}-{node.value('search_radius_m') * 1e3:.0f} mm "
-                          "from around_pose")
+            if ring:
+                where += f", {ring[1] * 1e3:.0f}-{ring[2] * 1e3:.0f} mm from around_pose"
             raise NodeFailure(f"no circle of {dia * 1e3:.1f} mm (about {r:.0f} px) found {where} "
                               f"in {len(circles)} candidates")
         err = perception.centre_error_px(circle, k)
@@ -157,6 +158,10 @@ class CircleLocator(PhasedAction):
         self.history: list[dict] = []
         return [Wait("settle", self.value("settle_s")), _Look(1)]
 
+    def ring(self) -> Optional[tuple[Pose, float, float]]:
+        """Where circles must lie to count: none here (every circle); CircleLocatorNear's ring."""
+        return None
+
 
 class CircleLocatorNear(CircleLocator):
     """CircleLocator for a part lying near a point (beyond the paper: a pulley that fell off the
@@ -179,6 +184,9 @@ class CircleLocatorNear(CircleLocator):
             raise NodeFailure(f"exclude_radius_m {self.value('exclude_radius_m')} m must be less than "
                               f"search_radius_m {self.value('search_radius_m')} m")
         return super().phases()
+
+    def ring(self) -> Optional[tuple[Pose, float, float]]:
+        return self.value("around_pose"), self.value("exclude_radius_m"), self.value("search_radius_m")
 
 
 class _Scan(Phase):
@@ -312,12 +320,13 @@ class _LookHex(Phase):
                                                 contrast=node.value("contrast"))
         except ValueError as exc:
             raise NodeFailure(f"hexagon detection failed: {exc}") from None
-        centre = node.value("around_pose").position[:2]
+        around = node.value("around_pose")
+        centre = around.position[:2]
         lo, hi = node.value("exclude_radius_m"), node.value("search_radius_m")
         best = None
         for h in hexagons:
             pose = perception.hexagon_pose(h, dist, frame)
-            r = float(np.linalg.norm(pose.position[:2] - centre))
+            r = _xy_distance(pose, around)
             if lo <= r <= hi and (best is None or r < best[0]):
                 best = (r, h, pose)
         if best is None:

@@ -32,13 +32,12 @@ SEED = 1
 CELL = "cells/sim-perfect.yaml"
 #: the tree each task runs on both sides
 TREES = {task: f"trees/robust/{task}.yaml" for task in ("pulley", "bearing", "nut")}
-#: tasks whose result on CELL the rehearsal must match exactly: all three since the robust trees
-#: run here (2026-12-24): on seeds 1-5 they gave the same exit code and verdict on both sides in
-#: 15 of 15 runs (docs/real-cell.md, "The robust trees on the rehearsal cell"). With the paper's
-#: trees the bearing's verdict was knife-edge in timing (one period flipped seed 1 on --hal sim)
-#: and the nut differed once; the robust trees check their result and recover, so a small
-#: difference in timing no longer decides the verdict on these seeds.
-MUST_MATCH = ("pulley", "bearing", "nut")
+#: every task's result on CELL must match exactly since the robust trees run here (2026-12-24): on
+#: seeds 1-5 they gave the same exit code and verdict on both sides in 15 of 15 runs
+#: (docs/real-cell.md, "The robust trees on the rehearsal cell"). With the paper's trees the
+#: bearing's verdict was knife-edge in timing (one period flipped seed 1 on --hal sim) and the
+#: nut differed once, and a differing result there was an xfail; the robust trees check their
+#: result and recover, so a small difference in timing no longer decides the verdict.
 
 
 def _start_sim_run(task, out):
@@ -72,9 +71,5 @@ def test_task_on_the_rehearsal_cell_matches_the_simulated_cell(task, tmp_path):
     assert real["hal"] == "real+safety"
     line = next((x for x in p.stderr.splitlines() if x.startswith("outcome:")), "")
     same = (p.returncode, outcome["success"]) == (sim_code, sim_success)
-    if task not in MUST_MATCH and not same:
-        # a task listed as not expected to match (none today): shown, not hidden
-        pytest.xfail(f"{task}: rehearsal exit {p.returncode} assembled={outcome['success']}, sim exit {sim_code} "
-                     f"assembled={sim_success} (not expected to match: docs/real-cell.md): {line}")
     assert same, (f"{task}: rehearsal exit {p.returncode}, assembled={outcome['success']} ({line}); "
                   f"sim exit {sim_code}, assembled={sim_success}")

@@ -38,6 +38,8 @@ root:
           name: touch_pulley
           on_complete: failure
           guard: {WrenchThreshold: {name: pulley_contact, axis: fz, trip_when: below, limit: -1.0}}  # F_t
+          # from clear_z_m (30 mm) over the shaft top down to 8 mm past a seated pulley's top (42 mm
+          # below the shaft top, less the tips' 12 mm): 0.03 + 0.042 - 0.012 + 0.008; change with clear_z_m
           do: {MoveRel: {name: down, delta_m: [0, 0, -0.068], speed_mps: "{touch_speed_mps}"}}
       - MeasureTcp: {name: at_pulley, pose: "{/pulley_touch}"}
       - MoveRel: {name: up_pulley, delta_m: [0, 0, 0.05], speed_mps: 0.05}
