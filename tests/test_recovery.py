@@ -13,7 +13,9 @@ injected). These tests show that it can, on one seed where it does. Until the wr
 data-sheet noise (c416049) that seed was 1; then 4 (of seeds 1-6, the only one saved). Since the
 check's touches run at 10 mm/s (2026-12-24) seed 4 is not saved. With the probe at 10 mm/s too
 (e1af40c), of seeds 1, 3, 5, 6, 7 and 8 the recovery saved 3, 5 and 7; with the probe back at
-5 mm/s (c1e19ed) it saved 3 (75.6 s) and not 4 or 5 (stayed jammed, 15-18 mm high)."""
+5 mm/s (c1e19ed) it saved 3 (75.6 s) and not 4 or 5 (stayed jammed, 15-18 mm high). With the
+faster free moves and the first check's lower touch starts (2026-12-24, later) it saves seed 3 in
+57.4 s; the first check now fails on its blocked approach to the flange."""
 
 import pytest
 
@@ -45,8 +47,14 @@ def _events(result, node_suffix, status):
 
 def test_robust_bearing_finds_the_jam_and_never_reports_it_assembled(jammed_seed):
     result = jammed_seed
-    first = _events(result, "assemble/straight_in/seated/check/seated_a", "FAILURE")
-    assert first and "outside" in first[0]["feedback"], "the check after the off-centre insertion should fail"
+    # the first check fails: the bearing on the hole's edge stands high, so the guarded move down
+    # to the flange touch's start is stopped on it (the first check starts its touches 6 mm above
+    # a seated flange), or the flange is touched and found outside the tolerance
+    assert _events(result, "assemble/straight_in/seated/check", "FAILURE"), \
+        "the check after the off-centre insertion should fail"
+    why = [e for e in result.events if "assemble/straight_in/seated/check/" in e["node"]
+           and e.get("status") == "FAILURE" and ("/blocked_" in e["node"] or "outside" in e.get("feedback", ""))]
+    assert why, "the flange stood high: a blocked approach or a height outside the tolerance"
     # the recovery was entered; whatever it does, a failed recovery ends the tree with FAILURE
     # (exit 1), never at the safety layer's caps (a fault, exit 3), and never as success
     assert [e for e in result.events if "recover_jam/" in e["node"] and e["node"].endswith("/regrasp")]
@@ -106,6 +114,29 @@ def test_robust_pulley_finds_a_dropped_pulley_picks_it_again_and_seats_it(droppe
     assert located and "mm from around_pose" in located[0]["feedback"], result.message
     for node in ("find_and_reinsert/repick_pulley", "find_and_reinsert/insert_again",
                  "find_and_reinsert/check_repicked"):
+        assert _events(result, node, "SUCCESS"), (node, result.message)
+    assert result.outcome == "success" and result.exit_code == 0, result.message
+    assert result.cell_outcome["success"] is True, result.cell_outcome
+
+
+@pytest.fixture(scope="module")
+def missed_hole(repo_root):
+    """The robust bearing with its first probe's descent moved 15 mm off the located hole along X
+    (development seed 1): a finger comes down on the plate, as it would if the camera had put the
+    hole that far off, and the probe fails before the bearing is picked."""
+    off = ["bearing_robust/find_hole/probe_hole/into_hole/down.offset_m=0.015;0;0"]
+    return run_trial(repo_root / "trees" / "robust" / "bearing.yaml", "sim", seed=1, sets=off).result
+
+
+def test_robust_bearing_looks_again_when_the_probe_misses_the_hole(missed_hole):
+    result = missed_hole
+    blocked = _events(result, "find_hole/probe_hole/into_hole", "FAILURE")
+    assert blocked, f"the offset descent should be stopped by the plate: {result.message}"
+    assert _events(result, "find_hole/probe_hole/into_hole/blocked", "FAILURE"), "stopped by its force guard"
+    # nothing was picked before the hole was found
+    picks = [e for e in result.events if e["node"] == "bearing_robust/pick" and e.get("status") == "RUNNING"]
+    assert picks and picks[0]["time_s"] > blocked[0]["time_s"]
+    for node in ("relocate_hole/relocate/locate_hole_again", "relocate_hole/relocate/probe_again"):
         assert _events(result, node, "SUCCESS"), (node, result.message)
     assert result.outcome == "success" and result.exit_code == 0, result.message
     assert result.cell_outcome["success"] is True, result.cell_outcome

@@ -17,6 +17,10 @@
 #             level before it is pushed down, the paper's pulley pattern turned onto X.
 #             The 20 N push and the 30 N tamps (the paper: 5 N and 15 N) were chosen on
 #             development seeds 70100-70107 (docs/trees.md); reported seeds are other ones.
+#   speeds  - free-space moves at 0.25 m/s (the safety layer's cap; the paper's offset moves
+#             ran at 0.05), empty fingers at 0.15 m/s (the 2F-85's top speed); guarded touches
+#             at 10 mm/s; the first check's touches start 5-6 mm above what they expect to meet
+#             (docs/trees.md, "Bearing: faster where nothing touches").
 #   verify  - touch the plate beside the hole and the flange top at two points 24 mm apart
 #             with the finger tips (guarded moves, F/T sensor), and compare TCP heights: seated,
 #             the flange top is its thickness (6 mm, sim/data/board.yaml) above the plate, and
@@ -39,17 +43,40 @@ root:
     name: bearing
     children:
       - MoveAbs: {name: start, pose: "{x_safe}"}
-      - OpenGripper: {name: open}
+      - OpenGripper: {name: open, speed_mps: 0.15}
       - MoveAbs: {name: to_bearing_view, pose: "{bearing_view}"}
       - CircleLocator: {name: locate_bearing, diameter_m: 0.050, distance_m: "{bearing_view_distance_m}",
                         pose: "{bearing_pose}"}
       - MoveAbs: {name: to_hole_view, pose: "{hole_view}"}
       - CircleLocator: {name: locate_hole, diameter_m: 0.0362, distance_m: "{hole_view_distance_m}",
                         pose: "{hole_pose}"}
-      # walls touched at the subtree's 5 mm/s: at 10 mm/s (e1af40c) the robust bearing assembled
-      # 94/100 on fresh seeds 750000-750099, and 5 of its 6 failures assembled at 5 mm/s
-      # (docs/trees.md, "Bearing: touches at 10 mm/s")
-      - probe_hole_x: {name: probe_hole, hole_pose: "{hole_pose}"}
+      # walls touched at 10 mm/s, the authors' guarded speed: the tree assembled 94/100 with
+      # the probe at 10 mm/s (e1af40c, fresh seeds 750000-750099) and 94/100 at 5 mm/s (c1e19ed,
+      # 760000-760099); empty fingers at the 2F-85's top speed, 0.15 m/s; free moves at 0.25 m/s
+      # (docs/trees.md, "Bearing: faster where nothing touches")
+      # a probe that fails (a finger met the plate on the way down: the hole is more than 7 mm
+      # from where the camera put it; or no wall within reach, or walls too far apart) is tried
+      # once more after a fresh look from the hole view, within 40 s of HAL time; a second
+      # failure fails the tree before the bearing is picked (docs/verification.md, "Recovery")
+      - fallback:
+          name: find_hole
+          children:
+            - probe_hole_x: {name: probe_hole, hole_pose: "{hole_pose}", probe_speed_mps: 0.01, finger_speed_mps: 0.15,
+                            move_speed_mps: 0.25, out_speed_mps: 0.1}
+            - timeout:
+                name: relocate_hole
+                duration_s: 40.0
+                child:
+                  sequence:
+                    name: relocate
+                    children:
+                      # straight up first: the tips may rest on the plate or sit in the hole
+                      - MoveRel: {name: clear, delta_m: [0, 0, 0.03], speed_mps: 0.05}
+                      - MoveAbs: {name: back_to_hole_view, pose: "{hole_view}"}
+                      - CircleLocator: {name: locate_hole_again, diameter_m: 0.0362, distance_m: "{hole_view_distance_m}",
+                                        pose: "{hole_pose}"}
+                      - probe_hole_x: {name: probe_again, hole_pose: "{hole_pose}", probe_speed_mps: 0.01,
+                                      finger_speed_mps: 0.15, move_speed_mps: 0.25, out_speed_mps: 0.1}
       # the TCP 6 mm above the flange's top (pick_depth_m -0.006; the paper's listing leaves
       # z_pick open, this tree had 0): the finger tips, 12 mm below the TCP, are then level with
       # the flange's lower face, not 6 mm below it, so nothing but the bearing stops the
@@ -57,14 +84,14 @@ root:
       # tips on the plate and the bearing 6.7 mm up, where it cocked as the fingers opened
       # (traced, development seed 650002). Development seeds 650000-650039: 31/40 assembled
       # at 0, 36/40 at -0.004, 39/40 at -0.006 (docs/trees.md, "Bearing: grasp height")
-      - Pickpart: {name: pick, pose: "{bearing_pose}", diameter_m: 0.050, pick_depth_m: -0.006}
+      - Pickpart: {name: pick, pose: "{bearing_pose}", diameter_m: 0.050, pick_depth_m: -0.006, speed_mps: 0.25}
       - fallback:
           name: assemble
           children:
             - sequence:
                 name: straight_in
                 children:
-                  - MoveAbs: {name: above, pose: "{/hole_probed}", offset_z_m: 0.03, speed_mps: 0.05}
+                  - MoveAbs: {name: above, pose: "{/hole_probed}", offset_z_m: 0.03}
                   - BiasWrench: {name: bias, settle_s: 0.5}
                   - until:
                       name: touch
@@ -76,9 +103,9 @@ root:
                       guard: {MaxDownForce: {name: seated, force_n: 20.0}}
                       do: {MoveRel: {name: down, axis: -z, distance_m: 0.02, speed_mps: 0.01}}
                   - OpenGripper: {name: release}
-                  - MoveRel: {name: retract, delta_m: [0, 0, 0.04], speed_mps: 0.05}
-                  - OpenGripper: {name: open_after}
-                  - SetGripperOpen: {name: finger_sep, width_m: 0.010}
+                  - MoveRel: {name: retract, delta_m: [0, 0, 0.04], speed_mps: 0.1}
+                  - OpenGripper: {name: open_after, speed_mps: 0.15}
+                  - SetGripperOpen: {name: finger_sep, width_m: 0.010, speed_mps: 0.15}
                   # check first; tamp only a bearing the check did not find seated, and check
                   # again. Held to 0.7 mm above its seat and released there, the bearing is
                   # seated by the push in most trials (all 96 assembled bearings of 100 at
@@ -86,7 +113,13 @@ root:
                   - fallback:
                       name: seated
                       children:
-                        - check_bearing_seat: {name: check, hole_pose: "{/hole_probed}"}
+                        # the touches start 5 mm above the plate and 6 mm above a seated flange:
+                        # a flange standing higher stops the guarded move down to the touch's
+                        # start, and the check fails; the later checks start at the subtree's
+                        # heights, so a jam's flange is touched and its height is known to the
+                        # recovery's regrasp
+                        - check_bearing_seat: {name: check, hole_pose: "{/hole_probed}", move_speed_mps: 0.25,
+                                    plate_touch_from_m: 0.017, flange_touch_from_m: 0.024}
                         - sequence:
                             name: tamp_and_check
                             children:
@@ -108,7 +141,7 @@ root:
                                   offset_m: [0, 0, 0.03]
                                   dz_m: 0.03
                                   guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                              - check_bearing_seat: {name: check_tamped, hole_pose: "{/hole_probed}"}
+                              - check_bearing_seat: {name: check_tamped, hole_pose: "{/hole_probed}", move_speed_mps: 0.25}
             - timeout:
                 name: recover_jam
                 duration_s: 90.0             # bound in HAL time (a recovery takes ~30 s)
@@ -162,7 +195,7 @@ root:
                           offset_m: [0, 0, 0.03]
                           dz_m: 0.03
                           guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                      - check_bearing_seat: {name: check_again, hole_pose: "{/hole_probed}"}
+                      - check_bearing_seat: {name: check_again, hole_pose: "{/hole_probed}", move_speed_mps: 0.25}
             # the recovery failed too: let go before failing (a blocked regrasp left the fingers
             # closed on a tipped bearing, seed 660030 at c5876c2); the failure reported is the
             # recovery's, not this cleanup's (docs/verification.md, "The nut's torque audit")

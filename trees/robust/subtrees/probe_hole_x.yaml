@@ -26,13 +26,16 @@ ports:
   wall_n: 2.0                # a wall when |Fx| exceeds this
   probe_speed_mps: 0.005     # slow: the guard stops within 0.01 mm
   settle_s: 0.3
+  finger_speed_mps: 0.05     # the fingers set to finger_sep_m (empty: the 2F-85's range is 0.02-0.15 m/s)
+  move_speed_mps: 0.1        # the move over the hole (free space)
+  out_speed_mps: 0.05        # the move up out of the hole
   probed_pose: {type: Pose, default: "{/hole_probed}", doc: "the blackboard entry the centre is written to (the nut tree names /stud_probed)"}
 root:
   sequence:
     name: probe
     children:
-      - SetGripperOpen: {name: fingers, width_m: "{finger_sep_m}"}
-      - MoveAbs: {name: above, pose: "{hole_pose}", offset_z_m: 0.03, speed_mps: 0.1}
+      - SetGripperOpen: {name: fingers, width_m: "{finger_sep_m}", speed_mps: "{finger_speed_mps}"}
+      - MoveAbs: {name: above, pose: "{hole_pose}", offset_z_m: 0.03, speed_mps: "{move_speed_mps}"}
       - BiasWrench: {name: bias_down, settle_s: "{settle_s}"}
       # down into the hole, guarded: a finger that lands on the plate means the hole is not where
       # the camera says (more than 7 mm off); fail rather than press on the plate
@@ -62,6 +65,6 @@ root:
           do: {MoveRel: {name: across_nx, axis: -x, distance_m: "{across_max_m}", speed_mps: "{probe_speed_mps}"}}
       - MeasureTcp: {name: at_wall_nx, pose: "{/wall_nx}"}
       - MoveRel: {name: off_nx, axis: x, distance_m: 0.002, speed_mps: 0.01}
-      - MoveRel: {name: out, axis: z, distance_m: 0.04, speed_mps: 0.05}
+      - MoveRel: {name: out, axis: z, distance_m: 0.04, speed_mps: "{out_speed_mps}"}
       - MidPose: {name: centre, a: "{/wall_px}", b: "{/wall_nx}", max_span_m: "{across_max_m}", pose: "{centre_x}"}
       - ComposePose: {name: probed, xy: "{centre_x}", z: "{hole_pose}", pose: "{probed_pose}"}
