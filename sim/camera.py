@@ -83,19 +83,38 @@ class DotPattern:
         dots = (rng.random((height, width)) < density).astype(np.float32)
         pattern = cv2.GaussianBlur(dots, (0, 0), sigma_px)
         self.image = pattern / max(float(pattern.max()), 1e-6)
+        self._grids: dict = {}  # (h, w) -> (column index row, row index map): the same every frame
 
-    def seen_from(self, depth_m: np.ndarray, shift_px_m: float) -> np.ndarray:
+    def _grid(self, h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
+        if (h, w) not in self._grids:
+            self._grids[(h, w)] = (np.arange(w, dtype=np.float32)[None, :],
+                                   np.ascontiguousarray(np.broadcast_to(np.arange(h, dtype=np.float32)[:, None], (h, w))))
+        return self._grids[(h, w)]
+
+    @staticmethod
+    def inverse_depth(depth_m: np.ndarray, clamped: Optional[np.ndarray] = None) -> np.ndarray:
+        """1 / Z (float32), 0 where there is no depth. ``clamped``: max(Z, 1 um) if the caller
+        has it already (it is shared with the irradiance falloff)."""
+        if clamped is None:
+            clamped = np.maximum(depth_m, np.float32(1e-6))
+        inv = np.divide(np.float32(1.0), clamped)
+        inv[~(depth_m > 0)] = 0.0
+        return inv
+
+    def seen_from(self, depth_m: np.ndarray, shift_px_m: float, inv_depth: Optional[np.ndarray] = None) -> np.ndarray:
         """The pattern as an imager sees it: at each pixel the projector column
-        u_p = u - shift_px_m / Z (shift_px_m = f * (projector x - imager x) ... sign included)."""
+        u_p = u - shift_px_m / Z (shift_px_m = f * (projector x - imager x) ... sign included).
+        ``inv_depth``: :meth:`inverse_depth` of ``depth_m`` if the caller has it; it is used
+        as scratch space (overwritten)."""
         import cv2
 
         h, w = depth_m.shape
-        us = np.arange(w, dtype=np.float32)[None, :]
-        with np.errstate(divide="ignore"):
-            inv = np.where(depth_m > 0, 1.0 / np.maximum(depth_m, 1e-6), 0.0).astype(np.float32)
-        map_x = us + np.float32(shift_px_m) * inv
-        map_y = np.broadcast_to(np.arange(h, dtype=np.float32)[:, None], (h, w))
-        return cv2.remap(self.image, map_x.astype(np.float32), np.ascontiguousarray(map_y), cv2.INTER_LINEAR,
+        us, map_y = self._grid(h, w)
+        map_x = self.inverse_depth(depth_m) if inv_depth is None else inv_depth
+        # u + shift / Z, in place (float32 throughout, as the two-temporary form computed it)
+        np.multiply(map_x, np.float32(shift_px_m), out=map_x)
+        map_x += us
+        return cv2.remap(self.image, map_x, map_y, cv2.INTER_LINEAR,
                          borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
 
 
@@ -127,15 +146,26 @@ class SimCamera(Camera):
         self.gain = 1.0
         self.last_timing_ms: dict = {}
         self.last_raw: dict = {}
+        self._noise: Optional[np.ndarray] = None  # the sensor's per-pixel noise draws, reused
 
     # --- rendering ------------------------------------------------------------------------
     def _get_renderer(self) -> mujoco.Renderer:
         if self._renderer is None:
+            # the context's offscreen buffer at the imager's size, not the model's 1280 x 960
+            # (sized for the cell's other views): the viewport's pixels come out the same, and
+            # with Mesa's software rasteriser a pass costs ~3 ms less per imager, the whole
+            # (multisampled) buffer being cleared each pass (docs/sensors.md, "Cost")
+            model = self._hal.scene.model
+            g = model.vis.global_
+            off = (g.offwidth, g.offheight)
+            g.offwidth, g.offheight = self.intrinsics.width, self.intrinsics.height
             try:
-                self._renderer = mujoco.Renderer(self._hal.scene.model, self.intrinsics.height, self.intrinsics.width)
+                self._renderer = mujoco.Renderer(model, self.intrinsics.height, self.intrinsics.width)
             except Exception as exc:  # noqa: BLE001 - no GL context is a device fault
                 raise HalFault("camera", f"cannot start the renderer (MUJOCO_GL="
                                          f"{os.environ.get('MUJOCO_GL', '')}): {exc}") from None
+            finally:
+                g.offwidth, g.offheight = off
         return self._renderer
 
     def _mounted_mj_pose(self) -> Pose:
@@ -218,10 +248,15 @@ class SimCamera(Camera):
         d_coef = -(np.float32(2) * zfar * znear) / (zfar - znear)
         c_coef = np.float32(-0.5) * c_coef - np.float32(0.5)  # reversed Z, as mujoco's Renderer
         d_coef = np.float32(-0.5) * d_coef
-        depth = (d_coef / (zbuf.astype(np.float64) + c_coef)).astype(np.float32)
+        # linear depth in float64 (rounded to float32 once, at the end), in place
+        lin = zbuf.astype(np.float64)
+        lin += c_coef
+        np.divide(d_coef, lin, out=lin)
         if r._gl_context:
-            rgb, depth = np.flipud(rgb).copy(), np.flipud(depth).copy()
-        return rgb, depth
+            # GL reads bottom row first: rgb as a flipped view (its consumers convert it per
+            # pixel, _irradiance), depth flipped by the cast to float32
+            return rgb[::-1], lin[::-1].astype(np.float32)
+        return rgb, lin.astype(np.float32)
 
     def render_clean(self, two_pass: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Noise-free RGB and planar z-buffer depth of the left imager at the true pose (extra,
@@ -229,7 +264,8 @@ class SimCamera(Camera):
         from the nominal camera (no calibration error)."""
         r = self._get_renderer()
         if not two_pass and all(hasattr(r, a) for a in ("_gl_context", "_mjr_context", "_rect", "_scene")):
-            return self._render_pair(r, [self.true_pose()])[0]
+            rgb, depth = self._render_pair(r, [self.true_pose()])[0]
+            return np.ascontiguousarray(rgb), depth
         d = self._hal.scene.data
         r.update_scene(d, camera=self.camera_id)
         rgb = r.render().copy()
@@ -245,7 +281,13 @@ class SimCamera(Camera):
     def _irradiance(self, rgb: np.ndarray) -> np.ndarray:
         import cv2
 
-        return cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY).astype(np.float32) * np.float32(1.0 / 255.0)
+        # the grey conversion is per pixel: on the render's own buffer (a flipped view of the GL
+        # read-back, see _one_pass) convert the contiguous buffer and flip the 3x smaller result
+        flipped = rgb.strides[0] < 0
+        grey = cv2.cvtColor(rgb[::-1] if flipped else rgb, cv2.COLOR_RGB2GRAY)
+        if flipped:
+            grey = grey[::-1]
+        return np.multiply(grey, np.float32(1.0 / 255.0), dtype=np.float32)
 
     def _auto_expose(self, irr: np.ndarray) -> None:
         """Exposure and gain so the frame's mean reaches the target (converged: the locators
@@ -260,12 +302,21 @@ class SimCamera(Camera):
         """Irradiance (1 = saturation at the saturation exposure) to an 8-bit image."""
         cfg = self._cfg
         fw = float(cfg["full_well_e"])
-        electrons = irr * np.float32(self.exposure_rel * fw)
-        noise = self._rng.standard_normal(irr.shape, dtype=np.float32)
-        sigma = np.sqrt(np.maximum(electrons, 0.0) + np.float32(float(cfg["read_noise_e"]) ** 2))
-        electrons = electrons + noise * sigma
-        dn = electrons * np.float32(self.gain * 255.0 / fw)
-        return np.clip(np.rint(dn), 0, 255).astype(np.uint8)
+        # three images a frame: the float32 temporaries are computed in place, in the order of
+        # the expression e + n * sqrt(max(e, 0) + read^2), so every pixel rounds as it did
+        electrons = np.multiply(irr, np.float32(self.exposure_rel * fw), dtype=np.float32)
+        if self._noise is None or self._noise.shape != irr.shape:
+            self._noise = np.empty(irr.shape, np.float32)
+        noise = self._rng.standard_normal(irr.shape, dtype=np.float32, out=self._noise)
+        sigma = np.maximum(electrons, np.float32(0.0))
+        sigma += np.float32(float(cfg["read_noise_e"]) ** 2)
+        np.sqrt(sigma, out=sigma)
+        noise *= sigma
+        electrons += noise
+        electrons *= np.float32(self.gain * 255.0 / fw)
+        np.rint(electrons, out=electrons)
+        np.clip(electrons, 0, 255, out=electrons)
+        return electrons.astype(np.uint8)
 
     def _dots(self, depth_left: np.ndarray, depth_right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         cfg = self._cfg
@@ -274,15 +325,22 @@ class SimCamera(Camera):
                                        float(cfg["dot_sigma_px"]))
         f = self.intrinsics.fx * (1.0 + float(self.calibration.focal_rel))
         b, bp = float(cfg["baseline_m"]), float(cfg["projector_offset_m"])
-        # a point at X (left frame) is at X - bp in the projector's: u_p = u - f bp / Z
-        left = self._pattern.seen_from(depth_left, -f * bp)
-        right = self._pattern.seen_from(depth_right, f * (b - bp))
-        z0 = float(cfg["dot_reference_m"])
-        with np.errstate(divide="ignore"):
-            fall_l = np.where(depth_left > 0, (z0 / np.maximum(depth_left, 1e-6)) ** 2, 0.0).astype(np.float32)
-            fall_r = np.where(depth_right > 0, (z0 / np.maximum(depth_right, 1e-6)) ** 2, 0.0).astype(np.float32)
+        z0 = np.float32(cfg["dot_reference_m"])
         gain = np.float32(cfg["dot_gain"])
-        return left * fall_l * gain, right * fall_r * gain
+        out = []
+        # a point at X (left frame) is at X - bp in the projector's: u_p = u - f bp / Z
+        for depth, shift in ((depth_left, -f * bp), (depth_right, f * (b - bp))):
+            clamped = np.maximum(depth, np.float32(1e-6))  # shared by the parallax and the falloff
+            dots = self._pattern.seen_from(depth, shift, DotPattern.inverse_depth(depth, clamped))
+            # irradiance falls as (z0 / Z)^2, 0 where there is no depth; computed in place in
+            # float32, the same operations in the same order as (z0 / Z) ** 2 * ...
+            fall = np.divide(z0, clamped, out=clamped)
+            np.square(fall, out=fall)
+            fall[~(depth > 0)] = 0.0
+            dots *= fall
+            dots *= gain
+            out.append(dots)
+        return out[0], out[1]
 
     def _stereo_matcher(self):
         if self._stereo is None:
@@ -300,13 +358,17 @@ class SimCamera(Camera):
     def stereo_depth(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
         """Planar depth (m, 0 = invalid) of the left imager from a rectified 8-bit pair."""
         cfg = self._cfg
-        disp = self._stereo_matcher().compute(left, right).astype(np.float32) * np.float32(1.0 / 16.0)
+        # SGBM's fixed point (1/16 px) to px, Z = f B / d where valid, then the depth unit;
+        # float32 and in place (the same roundings as the expression form)
+        disp = np.multiply(self._stereo_matcher().compute(left, right), np.float32(1.0 / 16.0), dtype=np.float32)
         fb = np.float32(self.intrinsics.fx * float(cfg["baseline_m"]))  # the device's own (nominal) calibration
         valid = disp > np.float32(max(0.5, float(cfg["disparity_shift_px"])))
         depth = np.zeros_like(disp)
-        depth[valid] = fb / disp[valid]
-        unit = float(cfg["depth_unit_m"])
-        depth = np.rint(depth / unit).astype(np.float32) * np.float32(unit)
+        np.divide(fb, disp, out=depth, where=valid)
+        unit = np.float32(cfg["depth_unit_m"])
+        np.divide(depth, unit, out=depth)
+        np.rint(depth, out=depth)
+        depth *= unit
         depth[depth > float(cfg["max_depth_m"])] = 0.0
         return depth
 
@@ -323,8 +385,9 @@ class SimCamera(Camera):
         irr_l, irr_r = self._irradiance(rgb_l), self._irradiance(rgb_r)
         emitter = cfg.get("emitter", "alternate")
         dots_l, dots_r = self._dots(z_l, z_r) if emitter != "off" else (None, None)
-        on_l = irr_l * (1.0 + dots_l) if dots_l is not None else irr_l
-        on_r = irr_r * (1.0 + dots_r) if dots_r is not None else irr_r
+        # irr * (1 + dots), in the dots' buffers (irr_l is still needed for the grey image)
+        on_l = np.multiply(np.add(dots_l, 1.0, out=dots_l), irr_l, out=dots_l) if dots_l is not None else irr_l
+        on_r = np.multiply(np.add(dots_r, 1.0, out=dots_r), irr_r, out=dots_r) if dots_r is not None else irr_r
         # the grey image: emitter off in 'off' and 'alternate', on in 'on'
         grey_irr = irr_l if emitter in ("off", "alternate") else on_l
         self._auto_expose(grey_irr)
