@@ -24,6 +24,13 @@ measures this tree only.
 
 Goals from the issue: >= 5x real time for the bearing and pulley contact scenes, >= 3x for
 the nut while threading, on one core; camera <= 100 ms per frame (grey + depth).
+
+The camera's frame (``--frames N``, after the scenes): its wall time with OpenCV's default
+threads, then the D430 model's CPU ms per stage and per frame on one OpenCV thread (issue 8:
+under 150 ms), for ``--camera-scenes`` (default: the first of ``--tasks``; ``plate`` puts the
+camera 25 cm over the hole plate). The camera alone:
+
+    MUJOCO_GL=egl .venv/bin/python benchmarks/sim_speed.py --camera-only --camera-scenes empty plate --frames 20
 """
 
 from __future__ import annotations
@@ -187,8 +194,7 @@ def thread(hal: SimHAL, seconds: float) -> None:
 
 
 def bench_camera(task: str, frames: int, seed: int) -> tuple[float, float, float]:
-    hal = SimHAL(task, seed=seed)
-    hal.step()
+    hal = camera_scene(task, seed)
     t = time.perf_counter()
     hal.camera.capture()  # the first frame starts the GL context
     first = time.perf_counter() - t
@@ -202,32 +208,50 @@ def bench_camera(task: str, frames: int, seed: int) -> tuple[float, float, float
     return first, float(np.mean(times)), float(np.max(times))
 
 
+CAMERA_PLATE_VIEW_M = 0.25  # the "plate" camera scene: the camera this high over the 17 mm hole
+
+
+def camera_scene(task: str, seed: int) -> SimHAL:
+    """A cell for the camera's frame: ``empty`` at the home pose (the table in view), ``plate``
+    with the camera 25 cm over the hole plate's 17 mm hole (the hole experiment's view, as
+    ``sim/sensor_bench.py``'s figure), any other task at its home pose."""
+    hal = SimHAL(task, seed=seed)
+    hal.step()
+    if task == "plate":
+        from sim.record_cloud import move_camera_over
+
+        move_camera_over(hal, hal.scene.board_info.holes[0.017] + [0.02, 0.015, 0.0], CAMERA_PLATE_VIEW_M)
+    return hal
+
+
 def bench_camera_stages(task: str, frames: int, seed: int) -> str:
     """The D430 camera model's frame on one core (OpenCV on one thread): the two imagers'
     renders, the sensor model (emitter dots, noise, auto-exposure), the stereo matching;
-    median ms per stage and the process CPU time per frame (sim/camera.py)."""
+    the process CPU ms per stage and per frame (median and mean over ``frames``), and the wall
+    ms per frame (sim/camera.py's ``last_cpu_ms`` and ``last_timing_ms``). CPU time includes
+    Mesa's rasteriser threads; on a loaded machine both grow (shared caches), wall time more."""
     import cv2
 
     threads = cv2.getNumThreads()
     cv2.setNumThreads(1)
     try:
-        hal = SimHAL(task, seed=seed)
-        hal.step()
-        hal.camera.capture()  # GL start
-        stages, cpu = [], []
+        hal = camera_scene(task, seed)
+        hal.camera.capture()  # GL start, the emitter's pattern
+        cpu, wall = [], []
         for _ in range(frames):
             hal.step()
-            c0 = time.process_time()
             hal.camera.capture()
-            cpu.append(time.process_time() - c0)
-            stages.append(dict(hal.camera.last_timing_ms))
+            cpu.append(dict(hal.camera.last_cpu_ms))
+            wall.append(hal.camera.last_timing_ms["total"])
         hal.close()
     finally:
         cv2.setNumThreads(threads)
-    med = {k: float(np.median([st[k] for st in stages])) for k in ("render", "sensor", "stereo", "total")}
-    return (f"camera D430 model ({task}, 848x480, one OpenCV thread): median {med['total']:.0f} ms per frame = "
-            f"render 2 imagers {med['render']:.0f} + sensor {med['sensor']:.0f} + SGBM {med['stereo']:.0f} ms; "
-            f"CPU {1000 * float(np.median(cpu)):.0f} ms over {frames} frames")
+    med = {k: float(np.median([st[k] for st in cpu])) for k in ("render", "sensor", "stereo", "total")}
+    mean = float(np.mean([st["total"] for st in cpu]))
+    return (f"camera D430 model ({task}, 848x480, one OpenCV thread, {frames} frames): CPU per frame median "
+            f"{med['total']:.0f} ms (mean {mean:.0f}) = render 2 imagers {med['render']:.0f} + sensor "
+            f"{med['sensor']:.0f} + SGBM {med['stereo']:.0f} ms (stage medians); wall median "
+            f"{float(np.median(wall)):.0f} ms; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
 
 
 def worker(task: str, contact_s: float, seed: int, gate) -> dict:
@@ -322,6 +346,10 @@ def main(argv=None) -> int:
     ap.add_argument("--tasks", nargs="+", default=["bearing", "pulley", "nut", "empty"])
     ap.add_argument("--contact-s", type=float, default=2.0)
     ap.add_argument("--frames", type=int, default=10, help="camera frames to time (0: none)")
+    ap.add_argument("--camera-scenes", nargs="+", metavar="TASK",
+                    help="scenes for the camera's frame cost (default: the first of --tasks); 'plate': over "
+                         "the hole plate")
+    ap.add_argument("--camera-only", action="store_true", help="the camera's frame cost only, no physics scenes")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeat", type=int, default=2, help="runs of each scene per variant (best is shown)")
     ap.add_argument("--before", default=BEFORE_REV, help="git revision to compare with, or 'none'")
@@ -332,8 +360,9 @@ def main(argv=None) -> int:
         gate = None if args.gate is None else args.gate == "on"
         print(json.dumps(worker(args.worker, args.contact_s, args.seed, gate)))
         return 0
-    compare(args)
-    for task in args.tasks[:1] if args.frames > 0 else []:
+    if not args.camera_only:
+        compare(args)
+    for task in (args.camera_scenes or args.tasks[:1]) if args.frames > 0 else []:
         try:
             first, mean, worst = bench_camera(task, args.frames, args.seed)
         except HalFault as exc:

@@ -144,7 +144,8 @@ class SimCamera(Camera):
         self._pattern: Optional[DotPattern] = None
         self.exposure_rel = 1.0  # auto-exposure state: exposure (of saturation) and gain
         self.gain = 1.0
-        self.last_timing_ms: dict = {}
+        self.last_timing_ms: dict = {}  # the last d430 frame's wall ms per stage
+        self.last_cpu_ms: dict = {}  # ... and its process CPU ms per stage
         self.last_raw: dict = {}
         self._noise: Optional[np.ndarray] = None  # the sensor's per-pixel noise draws, reused
 
@@ -376,12 +377,12 @@ class SimCamera(Camera):
         if self.model == "ideal":
             return self._capture_ideal()
         cfg = self._cfg
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         r = self._get_renderer()
         left_pose = self.true_pose()
         right_pose = Pose(left_pose.position + float(cfg["baseline_m"]) * left_pose.rotation[:, 0], left_pose.rotation)
         (rgb_l, z_l), (rgb_r, z_r) = self._render_pair(r, [left_pose, right_pose])
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.process_time()
         irr_l, irr_r = self._irradiance(rgb_l), self._irradiance(rgb_r)
         emitter = cfg.get("emitter", "alternate")
         dots_l, dots_r = self._dots(z_l, z_r) if emitter != "off" else (None, None)
@@ -399,11 +400,15 @@ class SimCamera(Camera):
             left, right = grey, self._sense(on_r)
         else:
             left, right = grey, self._sense(irr_r)
-        t2 = time.perf_counter()
+        t2, c2 = time.perf_counter(), time.process_time()
         depth = self.stereo_depth(left, right)
-        t3 = time.perf_counter()
+        t3, c3 = time.perf_counter(), time.process_time()
         self.last_timing_ms = {"render": 1e3 * (t1 - t0), "sensor": 1e3 * (t2 - t1), "stereo": 1e3 * (t3 - t2),
                                "total": 1e3 * (t3 - t0)}
+        # the process's CPU time per stage: on a shared machine the one-core cost (it includes
+        # Mesa's rasteriser threads, which work for this process)
+        self.last_cpu_ms = {"render": 1e3 * (c1 - c0), "sensor": 1e3 * (c2 - c1), "stereo": 1e3 * (c3 - c2),
+                            "total": 1e3 * (c3 - c0)}
         self.last_raw = {"left": left, "right": right, "zbuffer": z_l}
         return CameraFrame(grey=grey, depth_m=depth, intrinsics=self.intrinsics, camera_pose=self.pose(),
                            stamp_s=self._hal.clock.now_s(), colour=None)
