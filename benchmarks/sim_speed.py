@@ -23,7 +23,9 @@ code is this file in both cases; only the simulator under it differs. ``--before
 measures this tree only.
 
 Goals from the issue: >= 5x real time for the bearing and pulley contact scenes, >= 3x for
-the nut while threading, on one core; camera <= 100 ms per frame (grey + depth).
+the nut while threading, on one core (issue 11); the camera's frame, both imagers rendered
+and matched, under 150 ms on one core (issue 8; this docstring said 100 ms before, with no
+source).
 
 The camera's frame (``--frames N``, after the scenes): its wall time with OpenCV's default
 threads, then the D430 model's CPU ms per stage and per frame on one OpenCV thread (issue 8:

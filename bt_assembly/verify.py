@@ -12,6 +12,8 @@ the arm, the wrench from the wrist sensor, poses the camera located):
   short of its seat stands higher by millimetres. The same node compares two touches of one
   surface at two forces (a compliance test: a part wedged on an edge gives under a harder
   push, a seated one does not).
+- ``GripWidth`` checks the fingers' measured separation: a grasp closed on the part, not on
+  nothing (the robust nut's re-seat lifts the nut off the stud only when it holds one).
 - ``Verified`` is the verdict. It is the last node of a tree that checked its result: when the
   tree succeeds and a ``Verified`` node succeeded, ``bt-assembly run`` reports outcome
   ``success`` and exits 0; a tree that succeeds without one (the paper's trees) ends with
@@ -67,6 +69,27 @@ class HeightAbove(Condition):
         want, tol = self.value("expected_m"), self.value("tolerance_m")
         ok = abs(height - want) <= tol
         self.feedback_message = (f"height {height * 1e3:+.2f} mm, expected {want * 1e3:+.2f} +- {tol * 1e3:.2f} mm: "
+                                 + ("within" if ok else "outside"))
+        return Status.SUCCESS if ok else Status.FAILURE
+
+
+class GripWidth(Condition):
+    """SUCCESS when the fingers stand between ``min_m`` and ``max_m`` apart (the gripper's
+    measured width): closed on a part of about that width, not on nothing and not on something
+    else. Beyond the paper, whose Pickpart has no grasp check."""
+
+    PORTS = {
+        "min_m": In(float, 0.0, "narrowest accepted finger separation", unit="m", lo=0.0, hi=0.5),
+        "max_m": In(float, 0.5, "widest accepted finger separation", unit="m", lo=0.0, hi=0.5),
+    }
+
+    def step(self) -> Status:
+        lo, hi = self.value("min_m"), self.value("max_m")
+        if lo > hi:
+            raise NodeFailure(f"min_m {lo * 1e3:.1f} mm is above max_m {hi * 1e3:.1f} mm")
+        width = float(self.hal.gripper.width_m())
+        ok = lo <= width <= hi
+        self.feedback_message = (f"fingers {width * 1e3:.1f} mm apart, accepted {lo * 1e3:.1f}-{hi * 1e3:.1f} mm: "
                                  + ("within" if ok else "outside"))
         return Status.SUCCESS if ok else Status.FAILURE
 

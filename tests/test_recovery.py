@@ -140,3 +140,30 @@ def test_robust_bearing_looks_again_when_the_probe_misses_the_hole(missed_hole):
         assert _events(result, node, "SUCCESS"), (node, result.message)
     assert result.outcome == "success" and result.exit_code == 0, result.message
     assert result.cell_outcome["success"] is True, result.cell_outcome
+
+
+@pytest.fixture(scope="module")
+def gave_up_nut(repo_root):
+    """The robust nut with its first Thread allowed 2 turns only (development seed 1): it gives up
+    without reaching its torque, as a Thread does after max_steps turns on a nut that has not
+    caught. On this cell the nut has caught within those turns (it did after 1, and with the grip
+    2 mm off the stud's axis too), so the re-seat's guarded lift is held by the thread at 15 N
+    and the nut is threaded on from there."""
+    off = ["nut_robust/thread_or_repick/first_attempt/thread.max_steps=2"]
+    return run_trial(repo_root / "trees" / "robust" / "nut.yaml", "sim", seed=1, sets=off).result
+
+
+def test_robust_nut_threads_on_when_the_first_thread_gives_up(gave_up_nut):
+    result = gave_up_nut
+    first = _events(result, "thread_or_repick/first_attempt/thread", "FAILURE")
+    assert first and "torque limit not reached after 2 turns" in first[0]["feedback"], result.message
+    held = _events(result, "reseat/reseat_and_rethread/lift_or_caught/lifted/lift/held_by_thread", "FAILURE")
+    assert held, "the lift must be stopped by its force guard, not pull the nut off the thread"
+    for node in ("reseat/reseat_and_rethread/lift_or_caught/caught/let_go_caught",
+                 "reseat/reseat_and_rethread/thread_reseated",
+                 "reseat/reseat_and_rethread/torque_reached_reseated"):
+        assert _events(result, node, "SUCCESS"), (node, result.message)
+    # the search for a dropped nut never ran
+    assert not [e for e in result.events if "/repick/" in e["node"]]
+    assert result.outcome == "success" and result.exit_code == 0, result.message
+    assert result.cell_outcome["success"] is True, result.cell_outcome

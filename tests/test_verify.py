@@ -313,3 +313,28 @@ root:
     else:
         assert result.outcome == "failure" and "t/check/seated failed" in result.message, result.message
         assert "+61." in result.message and "outside" in result.message, result.message
+
+
+GRIP = """
+tree: t
+root:
+  sequence:
+    - Pickpart: {name: pick, pose: [0.4, 0.1, 0.05, 3.14159265, 0, 0], diameter_m: 0.019, lift_m: 0.0}
+    - GripWidth: {name: holds, min_m: 0.015, max_m: 0.023}
+    - Verified: {name: verified}
+"""
+
+
+@pytest.mark.parametrize("part_m", [0.019, None, 0.030, 0.012])
+def test_grip_width_tells_a_held_part_from_empty_fingers(write_tree, part_m):
+    """Fingers that close on a 19 mm nut pass a 15-23 mm check; closed on nothing (fully shut),
+    on a 12 mm stud or on a 30 mm part they fail it, with the measured width in the message."""
+    hal = ScriptedHAL()
+    hal.gripper.object_width = part_m
+    result, ex, tree = run_yaml(write_tree(GRIP), hal)
+    holds = [e for e in result.events if e["node"] == "t/holds" and e.get("status") in ("SUCCESS", "FAILURE")]
+    assert holds, result.message
+    width = hal.gripper.width_m()
+    expect = part_m is not None and 0.015 <= part_m <= 0.023
+    assert (result.outcome == "success") is expect, (part_m, width, result.message)
+    assert f"fingers {width * 1e3:.1f} mm apart" in holds[0]["feedback"]

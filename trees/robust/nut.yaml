@@ -78,6 +78,71 @@ root:
                                                # times on empty fingers, ~210 s each; now the Thread fails at once
                       guard: {MaxTorqueZ: {name: finger_tight, limit_nm: 0.4}}   # Tz_limit
                   - EndedBy: {name: torque_reached, action: thread, ended_by: guard}   # not max_steps
+            # beyond the paper (issue #10's "nut hanging or not engaged: re-pick"): the Thread
+            # gave up after max_steps turns without reaching its torque. Take the nut at the
+            # Thread's grip height and lift it off the stud's lead-in (guarded: a nut that has
+            # caught on the thread does not come up, and then it is threaded on from there); when
+            # it came up and the fingers hold a nut (flats 19 mm), press and spiral it onto the
+            # stud again and release it; then thread again. A dropped nut is not there: the fingers
+            # close on nothing, GripWidth fails, and the search below takes over.
+            # Once, bounded in time; a cleanup opens the fingers if it fails
+            - timeout:
+                name: reseat
+                duration_s: 200        # pick and lift (~5 s), spiral (~15 s) and thread_reseated's 30
+                                       # turns at most (about 5.3 s each)
+                child:
+                  sequence:
+                    name: reseat_and_rethread
+                    children:
+                      - BiasWrench: {name: bias_reseat, settle_s: 0.3}
+                      - fallback:
+                          name: lift_or_caught
+                          children:
+                            - sequence:
+                                name: lifted
+                                children:
+                                  - until:
+                                      name: lift
+                                      on_trip: failure
+                                      guard: {MaxForce: {name: held_by_thread, limit_n: 15.0}}
+                                      do: {Pickpart: {name: lift_off_stud, pose: "{/stud_probed}", diameter_m: 0.019,
+                                                      pick_depth_m: -0.013,   # the Thread's grip: 13 mm above the stud top
+                                                      lift_m: 0.02}}
+                                  - GripWidth: {name: holds_nut, min_m: 0.015, max_m: 0.023}
+                                  - insert_part_spiral_pressed:
+                                      name: insert_reseated
+                                      insert_pose: "{/stud_probed}"
+                                      dz_m: 0.02
+                                      f_touch_n: 4.0
+                                      f_press_n: 5.0
+                                      f_drop_n: 4.0
+                                      f_insert_n: 2.0
+                                      d_max_m: 0.04
+                                      push_max_m: 0.01
+                                  - OpenGripper: {name: release_reseated}
+                            # not lifted: the nut has caught on the thread; let go and thread on.
+                            # Lifted but nothing held (a dropped nut): fail now, on to the search
+                            - sequence:
+                                name: caught
+                                children:
+                                  - EndedBy: {name: held_on_thread, action: lift, ended_by: guard}
+                                  - OpenGripper: {name: let_go_caught}
+                      - MoveAbs: {name: safe_reseated, pose: "{x_safe}"}
+                      - Thread:
+                          name: thread_reseated
+                          pose: "{/stud_probed}"
+                          offset_m: [0, 0, 0.013]
+                          max_steps: 30
+                          n_flats: 2
+                          pitch_m: 0.00175
+                          angular_speed_radps: 1.0
+                          hold_force_n: 5.0
+                          min_grip_width_m: 0.015
+                          guard: {MaxTorqueZ: {name: finger_tight_reseated, limit_nm: 0.4}}
+                      - EndedBy: {name: torque_reached_reseated, action: thread_reseated, ended_by: guard}
+            - force_failure:           # the re-seat failed (or found no nut): let go, and go on
+                name: let_go_after_reseat
+                child: {OpenGripper: {name: release_after_reseat}}
             - timeout:
                 name: repick
                 duration_s: 200        # one look, pick, spiral (~15 s) and thread_again's 30 turns at
