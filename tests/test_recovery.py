@@ -31,7 +31,7 @@ def jammed_seed(repo_root):
     # plate): on this seed they seat the missed bearing themselves, and the recovery is not reached
     tamps = "bearing_robust/assemble/straight_in/seated/tamp_and_check"
     off += [f"{tamps}/{name}.dz_m=0.001" for name in ("tamp_px", "tamp_nx", "tamp")]
-    return run_trial(repo_root / "trees" / "robust" / "bearing.yaml", "sim", seed=3, sets=off).result
+    return _forced(repo_root, "bearing", 3, off)
 
 
 @pytest.fixture(scope="module")
@@ -39,6 +39,18 @@ def repo_root():
     from pathlib import Path
 
     return Path(__file__).resolve().parents[1]
+
+
+def _forced(repo_root, task, seed, sets):
+    """The robust tree of ``task`` on the simulated cell, development seed ``seed``, with the
+    ``--set`` overrides that force its first failure."""
+    return run_trial(repo_root / "trees" / "robust" / f"{task}.yaml", "sim", seed=seed, sets=sets).result
+
+
+def _assembled(result):
+    """Exit 0 with the tree's verdict, and the cell agrees."""
+    assert result.outcome == "success" and result.exit_code == 0, result.message
+    assert result.cell_outcome["success"] is True, result.cell_outcome
 
 
 def _events(result, node_suffix, status):
@@ -80,18 +92,21 @@ def dropped_nut(repo_root):
     """The robust nut with its first insertion moved 30 mm beside the stud (development seed 1):
     the nut is released upright on the plate, and the first Thread's fingers close on nothing."""
     off = ["nut_robust/insert/above.offset_m=0.03;0;0"]
-    return run_trial(repo_root / "trees" / "robust" / "nut.yaml", "sim", seed=1, sets=off).result
+    return _forced(repo_root, "nut", 1, off)
 
 
 def test_robust_nut_finds_a_dropped_nut_picks_it_again_and_threads_it(dropped_nut):
     result = dropped_nut
     first = _events(result, "thread_or_repick/first_attempt/thread", "FAILURE")
     assert first and "no nut in the fingers" in first[0]["feedback"], result.message
+    # the re-seat finds no nut on the stud and hands over to the search at once
+    empty = _events(result, "reseat/reseat_and_rethread/lift_or_caught/lifted/holds_nut", "FAILURE")
+    assert empty and "outside" in empty[0]["feedback"], result.message
+    assert not _events(result, "reseat/reseat_and_rethread/thread_reseated", "RUNNING")
     for node in ("find_and_rethread/locate_dropped_nut", "find_and_rethread/correct_dropped",
                  "find_and_rethread/repick_nut", "find_and_rethread/thread_again"):
         assert _events(result, node, "SUCCESS"), (node, result.message)
-    assert result.outcome == "success" and result.exit_code == 0, result.message
-    assert result.cell_outcome["success"] is True, result.cell_outcome
+    _assembled(result)
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +116,7 @@ def dropped_pulley(repo_root):
     spiralled and released on the plate, and the check, the tamps and the twist, and the check
     again find no pulley on the shaft."""
     off = ["pulley_robust/insert/above.offset_m=0;-0.04;0"]
-    return run_trial(repo_root / "trees" / "robust" / "pulley.yaml", "sim", seed=1, sets=off).result
+    return _forced(repo_root, "pulley", 1, off)
 
 
 def test_robust_pulley_finds_a_dropped_pulley_picks_it_again_and_seats_it(dropped_pulley):
@@ -115,8 +130,7 @@ def test_robust_pulley_finds_a_dropped_pulley_picks_it_again_and_seats_it(droppe
     for node in ("find_and_reinsert/repick_pulley", "find_and_reinsert/insert_again",
                  "find_and_reinsert/check_repicked"):
         assert _events(result, node, "SUCCESS"), (node, result.message)
-    assert result.outcome == "success" and result.exit_code == 0, result.message
-    assert result.cell_outcome["success"] is True, result.cell_outcome
+    _assembled(result)
 
 
 @pytest.fixture(scope="module")
@@ -125,7 +139,7 @@ def missed_hole(repo_root):
     (development seed 1): a finger comes down on the plate, as it would if the camera had put the
     hole that far off, and the probe fails before the bearing is picked."""
     off = ["bearing_robust/find_hole/probe_hole/into_hole/down.offset_m=0.015;0;0"]
-    return run_trial(repo_root / "trees" / "robust" / "bearing.yaml", "sim", seed=1, sets=off).result
+    return _forced(repo_root, "bearing", 1, off)
 
 
 def test_robust_bearing_looks_again_when_the_probe_misses_the_hole(missed_hole):
@@ -138,8 +152,7 @@ def test_robust_bearing_looks_again_when_the_probe_misses_the_hole(missed_hole):
     assert picks and picks[0]["time_s"] > blocked[0]["time_s"]
     for node in ("relocate_hole/relocate/locate_hole_again", "relocate_hole/relocate/probe_again"):
         assert _events(result, node, "SUCCESS"), (node, result.message)
-    assert result.outcome == "success" and result.exit_code == 0, result.message
-    assert result.cell_outcome["success"] is True, result.cell_outcome
+    _assembled(result)
 
 
 @pytest.fixture(scope="module")
@@ -150,7 +163,7 @@ def gave_up_nut(repo_root):
     2 mm off the stud's axis too), so the re-seat's guarded lift is held by the thread at 15 N
     and the nut is threaded on from there."""
     off = ["nut_robust/thread_or_repick/first_attempt/thread.max_steps=2"]
-    return run_trial(repo_root / "trees" / "robust" / "nut.yaml", "sim", seed=1, sets=off).result
+    return _forced(repo_root, "nut", 1, off)
 
 
 def test_robust_nut_threads_on_when_the_first_thread_gives_up(gave_up_nut):
@@ -165,5 +178,4 @@ def test_robust_nut_threads_on_when_the_first_thread_gives_up(gave_up_nut):
         assert _events(result, node, "SUCCESS"), (node, result.message)
     # the search for a dropped nut never ran
     assert not [e for e in result.events if "/repick/" in e["node"]]
-    assert result.outcome == "success" and result.exit_code == 0, result.message
-    assert result.cell_outcome["success"] is True, result.cell_outcome
+    _assembled(result)

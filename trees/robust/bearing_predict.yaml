@@ -112,5 +112,11 @@ root:
                       - MoveRel: {name: retract, delta_m: [0, 0, 0.04], speed_mps: 0.05}
                       - SetGripperOpen: {name: finger_sep_again, width_m: 0.010}
                       - check_bearing_seat: {name: check_again, hole_pose: "{hole_pose}"}
+            # the recovery failed too: let go before failing, as trees/robust/bearing.yaml does
+            # (without it, all 100 trials of the 2026-12-24 predictor campaign at 79ccd00 ended
+            # with the fingers closed on a tipped bearing, docs/verification.md)
+            - force_failure:
+                name: let_go
+                child: {OpenGripper: {name: release_after_failure}}
       - Verified: {name: verified, evidence: "flange seated: height and level checked by touch"}
       - MoveAbs: {name: finish, pose: "{x_safe}"}
