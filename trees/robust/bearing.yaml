@@ -17,10 +17,13 @@
 #             level before it is pushed down, the paper's pulley pattern turned onto X.
 #             The 20 N push and the 30 N tamps (the paper: 5 N and 15 N) were chosen on
 #             development seeds 70100-70107 (docs/trees.md); reported seeds are other ones.
-#   speeds  - free-space moves at 0.25 m/s (the safety layer's cap; the paper's offset moves
-#             ran at 0.05), empty fingers at 0.15 m/s (the 2F-85's top speed); guarded touches
-#             at 10 mm/s; the first check's touches start 5-6 mm above what they expect to meet
-#             (docs/trees.md, "Bearing: faster where nothing touches").
+#   speeds  - free-space moves at 0.25 m/s and 1.2 m/s^2 (ur_rtde moveL's defaults; 0.25 m/s is
+#             the safety layer's cap; the paper's offset moves ran at 0.05), empty fingers at
+#             0.15 m/s (the 2F-85's top speed), set while the arm moves (parallel); guarded
+#             touches at 10 mm/s; 0.15 s of settling before each bias (measured: the reading is
+#             within 0.15 N of its final value by then); the first check's touches start 5-6 mm
+#             above what they expect to meet (docs/trees.md, "Bearing: faster where nothing
+#             touches", and "Bearing: less waiting").
 #   verify  - touch the plate beside the hole and the flange top at two points 24 mm apart
 #             with the finger tips (guarded moves, F/T sensor), and compare TCP heights: seated,
 #             the flange top is its thickness (6 mm, sim/data/board.yaml) above the plate, and
@@ -58,11 +61,17 @@ root:
       # from where the camera put it; or no wall within reach, or walls too far apart) is tried
       # once more after a fresh look from the hole view, within 40 s of HAL time; a second
       # failure fails the tree before the bearing is picked (docs/verification.md, "Recovery")
+      # the fingers set for the probe while the arm moves over the hole
+      - parallel:
+          name: to_probe
+          children:
+            - SetGripperOpen: {name: probe_fingers, width_m: 0.010, speed_mps: 0.15}
+            - MoveAbs: {name: over_hole, pose: "{hole_pose}", offset_z_m: 0.022}
       - fallback:
           name: find_hole
           children:
             - probe_hole_x: {name: probe_hole, hole_pose: "{hole_pose}", probe_speed_mps: 0.01, finger_speed_mps: 0.15,
-                            move_speed_mps: 0.25, out_speed_mps: 0.1}
+                            move_speed_mps: 0.25, out_speed_mps: 0.25, above_m: 0.022, settle_s: 0.15}
             - timeout:
                 name: relocate_hole
                 duration_s: 40.0
@@ -76,7 +85,7 @@ root:
                       - CircleLocator: {name: locate_hole_again, diameter_m: 0.0362, distance_m: "{hole_view_distance_m}",
                                         pose: "{hole_pose}"}
                       - probe_hole_x: {name: probe_again, hole_pose: "{hole_pose}", probe_speed_mps: 0.01,
-                                      finger_speed_mps: 0.15, move_speed_mps: 0.25, out_speed_mps: 0.1}
+                                      finger_speed_mps: 0.15, move_speed_mps: 0.25, out_speed_mps: 0.25, above_m: 0.022, settle_s: 0.15}
       # the TCP 6 mm above the flange's top (pick_depth_m -0.006; the paper's listing leaves
       # z_pick open, this tree had 0): the finger tips, 12 mm below the TCP, are then level with
       # the flange's lower face, not 6 mm below it, so nothing but the bearing stops the
@@ -84,7 +93,14 @@ root:
       # tips on the plate and the bearing 6.7 mm up, where it cocked as the fingers opened
       # (traced, development seed 650002). Development seeds 650000-650039: 31/40 assembled
       # at 0, 36/40 at -0.004, 39/40 at -0.006 (docs/trees.md, "Bearing: grasp height")
-      - Pickpart: {name: pick, pose: "{bearing_pose}", diameter_m: 0.050, pick_depth_m: -0.006, speed_mps: 0.25}
+      # the fingers opened for the grasp while the arm moves over the bearing
+      - parallel:
+          name: to_bearing
+          children:
+            - SetGripperOpen: {name: pick_fingers, width_m: 0.070, speed_mps: 0.15}
+            - MoveAbs: {name: over_bearing, pose: "{bearing_pose}", offset_z_m: 0.05}
+      - Pickpart: {name: pick, pose: "{bearing_pose}", diameter_m: 0.050, pick_depth_m: -0.006, speed_mps: 0.25,
+                   descend_speed_mps: 0.1, accel_mps2: 1.2}
       - fallback:
           name: assemble
           children:
@@ -92,19 +108,18 @@ root:
                 name: straight_in
                 children:
                   - MoveAbs: {name: above, pose: "{/hole_probed}", offset_z_m: 0.03}
-                  - BiasWrench: {name: bias, settle_s: 0.5}
+                  - BiasWrench: {name: bias, settle_s: 0.15}
                   - until:
                       name: touch
                       guard: {MaxDownForce: {name: contact, force_n: 2.0}}
                       do: {MoveRel: {name: down, axis: -z, distance_m: 0.04, speed_mps: 0.01}}
-                  - BiasWrench: {name: bias_push, settle_s: 0.5}
+                  - BiasWrench: {name: bias_push, settle_s: 0.15}
                   - until:
                       name: push
                       guard: {MaxDownForce: {name: seated, force_n: 20.0}}
                       do: {MoveRel: {name: down, axis: -z, distance_m: 0.02, speed_mps: 0.01}}
-                  - OpenGripper: {name: release}
-                  - MoveRel: {name: retract, delta_m: [0, 0, 0.04], speed_mps: 0.1}
-                  - OpenGripper: {name: open_after, speed_mps: 0.15}
+                  - SetGripperOpen: {name: release, width_m: 0.060}
+                  - MoveRel: {name: retract, delta_m: [0, 0, 0.04], speed_mps: 0.25, accel_mps2: 1.2}
                   - SetGripperOpen: {name: finger_sep, width_m: 0.010, speed_mps: 0.15}
                   # check first; tamp only a bearing the check did not find seated, and check
                   # again. Held to 0.7 mm above its seat and released there, the bearing is
@@ -118,7 +133,7 @@ root:
                         # start, and the check fails; the later checks start at the subtree's
                         # heights, so a jam's flange is touched and its height is known to the
                         # recovery's regrasp
-                        - check_bearing_seat: {name: check, hole_pose: "{/hole_probed}", move_speed_mps: 0.25,
+                        - check_bearing_seat: {name: check, hole_pose: "{/hole_probed}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
                                     plate_touch_from_m: 0.017, flange_touch_from_m: 0.024}
                         - sequence:
                             name: tamp_and_check
@@ -128,20 +143,33 @@ root:
                                   pose: "{/hole_probed}"
                                   offset_m: [0.008, 0, 0.03]
                                   dz_m: 0.03
+                                  approach_speed_mps: 0.25
+                                  accel_mps2: 1.2
+                                  retract_speed_mps: 0.1
+                                  settle_s: 0.15
                                   guard: {MaxForce: {name: touch, limit_n: 30.0}}
                               - TampWithForceLimit:
                                   name: tamp_nx
                                   pose: "{/hole_probed}"
                                   offset_m: [-0.008, 0, 0.03]
                                   dz_m: 0.03
+                                  approach_speed_mps: 0.25
+                                  accel_mps2: 1.2
+                                  retract_speed_mps: 0.1
+                                  settle_s: 0.15
                                   guard: {MaxForce: {name: touch, limit_n: 30.0}}
                               - TampWithForceLimit:
                                   name: tamp
                                   pose: "{/hole_probed}"
                                   offset_m: [0, 0, 0.03]
                                   dz_m: 0.03
+                                  approach_speed_mps: 0.25
+                                  accel_mps2: 1.2
+                                  retract_speed_mps: 0.1
+                                  settle_s: 0.15
                                   guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                              - check_bearing_seat: {name: check_tamped, hole_pose: "{/hole_probed}", move_speed_mps: 0.25}
+                              - check_bearing_seat: {name: check_tamped, hole_pose: "{/hole_probed}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
+                                                   plate_touch_from_m: 0.017}
             - timeout:
                 name: recover_jam
                 duration_s: 90.0             # bound in HAL time (a recovery takes ~30 s)
@@ -195,7 +223,7 @@ root:
                           offset_m: [0, 0, 0.03]
                           dz_m: 0.03
                           guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                      - check_bearing_seat: {name: check_again, hole_pose: "{/hole_probed}", move_speed_mps: 0.25}
+                      - check_bearing_seat: {name: check_again, hole_pose: "{/hole_probed}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15}
             # the recovery failed too: let go before failing (a blocked regrasp left the fingers
             # closed on a tipped bearing, seed 660030 at c5876c2); the failure reported is the
             # recovery's, not this cleanup's (docs/verification.md, "The nut's torque audit")

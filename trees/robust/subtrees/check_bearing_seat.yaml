@@ -13,6 +13,10 @@ ports:
                              # "Bearing: touches at 10 mm/s"): the plate and flange touches stop alike, so the
                              # stop distance cancels in the heights compared
   move_speed_mps: 0.1        # the moves between the touches, over the plate and the flange (free space)
+  settle_s: 0.3              # settle before each bias (at rest, in free space)
+  over_m: 0.06               # the moves between the touches run with the TCP this high above the plate top
+                             # (the tips 12 mm lower): over everything a bearing that missed or jammed can
+                             # lift (docs/trees.md, "Bearing: faster where nothing touches")
   plate_touch_from_m: 0.024  # the plate touch starts with the TCP this high above the plate top (the tips
                              # 12 mm below the TCP: 12 mm of touch travel)
   flange_touch_from_m: 0.036 # the flange touches start with the TCP this high above the plate top (the tips
@@ -24,53 +28,53 @@ root:
     children:
       # the plate, 40 mm from the hole's axis along lab +Y (clear of the 50 mm flange)
       # from high above, so the tips never sweep over a part that stands high (a jammed flange)
-      - MoveAbs: {name: over_plate, pose: "{hole_pose}", offset_m: [0, 0.040, 0.06], speed_mps: "{move_speed_mps}"}
+      - MoveAbs: {name: over_plate, pose: "{hole_pose}", offset_m: [0, 0.040, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
       - MoveAbs: {name: above_plate, pose: "{hole_pose}", offset_m: [0, 0.040, 0], offset_z_m: "{plate_touch_from_m}",
                  speed_mps: "{move_speed_mps}"}
-      - BiasWrench: {name: bias_plate, settle_s: 0.3}
+      - BiasWrench: {name: bias_plate, settle_s: "{settle_s}"}
       - until:
           name: touch_plate
           on_complete: failure
           guard: {WrenchThreshold: {name: plate_contact, axis: fz, trip_when: below, limit: -2.0}}   # the bearing's F_touch (trees/bearing.yaml)
           do: {MoveRel: {name: down, delta_m: [0, 0, -0.025], speed_mps: "{touch_speed_mps}"}}
       - MeasureTcp: {name: at_plate, pose: "{/plate_touch}"}
-      - MoveRel: {name: up_plate, delta_m: [0, 0, 0.048], speed_mps: "{move_speed_mps}"}
+      - MoveAbs: {name: up_plate, pose: "{hole_pose}", offset_m: [0, 0.040, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
       # the flange top, 12 mm to either side of the axis along lab Y. Over it high (the tips
       # 48 mm above the plate), then down to the touch's start in a guarded move: a bearing
       # tipped 20 deg in the hole lifts its flange's high side above where the touch starts,
       # and an unguarded sideways move into it ended in the safety layer's 6 Nm stop
       # (development seeds 650025 and 650036); guarded, the check fails instead, and the
       # tree recovers or reports not assembled
-      - MoveAbs: {name: over_flange_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0.06], speed_mps: "{move_speed_mps}"}
+      - MoveAbs: {name: over_flange_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
       - until:
           name: to_flange_a
           on_trip: failure
           guard: {MaxForce: {name: blocked_a, limit_n: 10.0}}
           do: {MoveAbs: {name: above_flange_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0], offset_z_m: "{flange_touch_from_m}",
                           speed_mps: 0.05}}
-      - BiasWrench: {name: bias_a, settle_s: 0.3}
+      - BiasWrench: {name: bias_a, settle_s: "{settle_s}"}
       - until:
           name: touch_flange_a
           on_complete: failure
           guard: {WrenchThreshold: {name: flange_contact_a, axis: fz, trip_when: below, limit: -2.0}}   # the bearing's F_touch (trees/bearing.yaml)
           do: {MoveRel: {name: down, delta_m: [0, 0, -0.03], speed_mps: "{touch_speed_mps}"}}
       - MeasureTcp: {name: at_flange_a, pose: "{/flange_touch_a}"}
-      - MoveRel: {name: up_a, delta_m: [0, 0, 0.04], speed_mps: "{move_speed_mps}"}
-      - MoveAbs: {name: over_flange_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0.06], speed_mps: "{move_speed_mps}"}
+      - MoveAbs: {name: up_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
+      - MoveAbs: {name: over_flange_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
       - until:
           name: to_flange_b
           on_trip: failure
           guard: {MaxForce: {name: blocked_b, limit_n: 10.0}}
           do: {MoveAbs: {name: above_flange_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0], offset_z_m: "{flange_touch_from_m}",
                           speed_mps: 0.05}}
-      - BiasWrench: {name: bias_b, settle_s: 0.3}
+      - BiasWrench: {name: bias_b, settle_s: "{settle_s}"}
       - until:
           name: touch_flange_b
           on_complete: failure
           guard: {WrenchThreshold: {name: flange_contact_b, axis: fz, trip_when: below, limit: -2.0}}   # the bearing's F_touch (trees/bearing.yaml)
           do: {MoveRel: {name: down, delta_m: [0, 0, -0.03], speed_mps: "{touch_speed_mps}"}}
       - MeasureTcp: {name: at_flange_b, pose: "{/flange_touch_b}"}
-      - MoveRel: {name: up_b, delta_m: [0, 0, 0.03], speed_mps: "{move_speed_mps}"}
+      - MoveAbs: {name: up_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
       - HeightAbove: {name: seated_a, pose: "{/flange_touch_a}", reference: "{/plate_touch}",
                       expected_m: "{flange_thickness_m}", tolerance_m: "{seat_tolerance_m}"}
       - HeightAbove: {name: seated_b, pose: "{/flange_touch_b}", reference: "{/plate_touch}",

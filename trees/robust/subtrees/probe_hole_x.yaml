@@ -28,6 +28,7 @@ ports:
   settle_s: 0.3
   finger_speed_mps: 0.05     # the fingers set to finger_sep_m (empty: the 2F-85's range is 0.02-0.15 m/s)
   move_speed_mps: 0.1        # the move over the hole (free space)
+  above_m: 0.03              # the TCP this high over the located hole on the move over it (the tips 12 mm lower)
   out_speed_mps: 0.05        # the move up out of the hole
   probed_pose: {type: Pose, default: "{/hole_probed}", doc: "the blackboard entry the centre is written to (the nut tree names /stud_probed)"}
 root:
@@ -35,7 +36,7 @@ root:
     name: probe
     children:
       - SetGripperOpen: {name: fingers, width_m: "{finger_sep_m}", speed_mps: "{finger_speed_mps}"}
-      - MoveAbs: {name: above, pose: "{hole_pose}", offset_z_m: 0.03, speed_mps: "{move_speed_mps}"}
+      - MoveAbs: {name: above, pose: "{hole_pose}", offset_z_m: "{above_m}", speed_mps: "{move_speed_mps}"}
       - BiasWrench: {name: bias_down, settle_s: "{settle_s}"}
       # down into the hole, guarded: a finger that lands on the plate means the hole is not where
       # the camera says (more than 7 mm off); fail rather than press on the plate
