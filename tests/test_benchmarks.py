@@ -184,3 +184,25 @@ def test_profile_shares_attributes_each_sample_to_its_deepest_part(tmp_path, cap
     assert "| safety layer (hal/safety.py) | 30.0 % |" in out, out
     assert "| recorder (bt_assembly/recording.py) | 10.0 % |" in out, out
     assert bench["main"]([str(tmp_path / "missing.txt")]) == 2
+
+
+def test_bias_settle_reads_a_recorded_bias_wait(tmp_path, capsys):
+    """"bias_settle.py" on one synthetic trial: a 0.3 s bias wait in which fz decays from 2 N
+    with a 30 ms time constant; a bias after 0.02 s is ~1.5 N off (the mean over its first 20 ms),
+    after 0.2 s under 0.05 N."""
+    import math
+
+    trial = tmp_path / "tree" / "seed_1"
+    trial.mkdir(parents=True)
+    rows = ["t_s,fx_n,fy_n,fz_n,running_node"]
+    for k in range(200):
+        t = k * 0.002
+        node = "t/probe/bias_down" if 0.05 <= t < 0.35 else "t/probe/down"
+        fz = 2.0 * math.exp(-(t - 0.05) / 0.03) if t >= 0.05 else 2.0
+        rows.append(f"{t:.3f},0,0,{fz:.4f},{node}")
+    (trial / "timeseries.csv").write_text("\n".join(rows) + "\n")
+    bench = _load("bias_settle.py")
+    assert bench["main"]([str(tmp_path / "tree"), "--lags", "0.02", "0.2"]) == 0
+    row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("| bias_down"))
+    early, late = (float(cell.split("/")[0]) for cell in row.strip("|").split("|")[2:4])
+    assert 1.0 < early < 2.0 and late < 0.05, row

@@ -40,7 +40,7 @@
 # Tolerances are choices, documented in docs/verification.md; none was tuned on reported seeds.
 tree: bearing_robust
 task: bearing
-include: [subtrees/probe_hole_x.yaml, subtrees/check_bearing_seat.yaml]
+include: [subtrees/probe_hole_x.yaml, subtrees/check_bearing_seat.yaml, subtrees/insert_bearing_straight.yaml]
 root:
   sequence:
     name: bearing
@@ -104,72 +104,7 @@ root:
       - fallback:
           name: assemble
           children:
-            - sequence:
-                name: straight_in
-                children:
-                  - MoveAbs: {name: above, pose: "{/hole_probed}", offset_z_m: 0.03}
-                  - BiasWrench: {name: bias, settle_s: 0.15}
-                  - until:
-                      name: touch
-                      guard: {MaxDownForce: {name: contact, force_n: 2.0}}
-                      do: {MoveRel: {name: down, axis: -z, distance_m: 0.04, speed_mps: 0.01}}
-                  - BiasWrench: {name: bias_push, settle_s: 0.15}
-                  - until:
-                      name: push
-                      guard: {MaxDownForce: {name: seated, force_n: 20.0}}
-                      do: {MoveRel: {name: down, axis: -z, distance_m: 0.02, speed_mps: 0.01}}
-                  - SetGripperOpen: {name: release, width_m: 0.060}
-                  - MoveRel: {name: retract, delta_m: [0, 0, 0.04], speed_mps: 0.25, accel_mps2: 1.2}
-                  - SetGripperOpen: {name: finger_sep, width_m: 0.010, speed_mps: 0.15}
-                  # check first; tamp only a bearing the check did not find seated, and check
-                  # again. Held to 0.7 mm above its seat and released there, the bearing is
-                  # seated by the push in most trials (all 96 assembled bearings of 100 at
-                  # c5876c2 went in on the first insertion); the tamps cost 11 s each time
-                  - fallback:
-                      name: seated
-                      children:
-                        # the touches start 5 mm above the plate and 6 mm above a seated flange:
-                        # a flange standing higher stops the guarded move down to the touch's
-                        # start, and the check fails; the later checks start at the subtree's
-                        # heights, so a jam's flange is touched and its height is known to the
-                        # recovery's regrasp
-                        - check_bearing_seat: {name: check, hole_pose: "{/hole_probed}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
-                                    plate_touch_from_m: 0.017, flange_touch_from_m: 0.024}
-                        - sequence:
-                            name: tamp_and_check
-                            children:
-                              - TampWithForceLimit:
-                                  name: tamp_px
-                                  pose: "{/hole_probed}"
-                                  offset_m: [0.008, 0, 0.03]
-                                  dz_m: 0.03
-                                  approach_speed_mps: 0.25
-                                  accel_mps2: 1.2
-                                  retract_speed_mps: 0.1
-                                  settle_s: 0.15
-                                  guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                              - TampWithForceLimit:
-                                  name: tamp_nx
-                                  pose: "{/hole_probed}"
-                                  offset_m: [-0.008, 0, 0.03]
-                                  dz_m: 0.03
-                                  approach_speed_mps: 0.25
-                                  accel_mps2: 1.2
-                                  retract_speed_mps: 0.1
-                                  settle_s: 0.15
-                                  guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                              - TampWithForceLimit:
-                                  name: tamp
-                                  pose: "{/hole_probed}"
-                                  offset_m: [0, 0, 0.03]
-                                  dz_m: 0.03
-                                  approach_speed_mps: 0.25
-                                  accel_mps2: 1.2
-                                  retract_speed_mps: 0.1
-                                  settle_s: 0.15
-                                  guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                              - check_bearing_seat: {name: check_tamped, hole_pose: "{/hole_probed}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
-                                                   plate_touch_from_m: 0.017}
+            - insert_bearing_straight: {name: straight_in, hole_pose: "{/hole_probed}"}
             - timeout:
                 name: recover_jam
                 duration_s: 90.0             # bound in HAL time (a recovery takes ~30 s)
