@@ -716,12 +716,29 @@ class Builder:
         for node, path, spec in self._ended_by:
             want = node.value("action")
             matches = [p for p in guarded if p == want or p.endswith("/" + want)]
+            if len(matches) > 1 and want not in matches:
+                # a name found in several places (a subtree called more than once): the one
+                # nearest the EndedBy, i.e. sharing the longest path with it, if only one does
+                matches = _nearest(matches, path)
             if len(matches) != 1:
                 what = "no" if not matches else f"{len(matches)} ({', '.join(matches)})"
                 raise TreeError(f"action '{want}' matches {what} until/guarded nodes"
                                 f"{did_you_mean(want, [p.rsplit('/', 1)[-1] for p in guarded])}",
                                 spec.file, spec.param_lines.get("action", spec.line), path, spec.type, "action")
             node.resolved_path = matches[0]
+
+
+def _nearest(paths: list[str], path: str) -> list[str]:
+    """Those of ``paths`` that share the most leading path segments with ``path``."""
+    def shared(p: str) -> int:
+        n = 0
+        for a, b in zip(p.split("/"), path.split("/")):
+            if a != b:
+                break
+            n += 1
+        return n
+    best = max(shared(p) for p in paths)
+    return [p for p in paths if shared(p) == best]
 
 
 # ---------------------------------------------------------------------------------------

@@ -205,7 +205,8 @@ class EndedBy(Condition):
 
     NEEDS_HAL = False
     PORTS = {
-        "action": In(str, None, "path (or unique name) of the until / guarded action"),
+        "action": In(str, None, "path or name of the until / guarded action (a name found in several "
+                               "places: the one nearest this node, as inside a subtree called twice)"),
         "ended_by": In(str, "guard", "guard, completed or failed", choices=("guard", "completed", "failed")),
     }
 

@@ -73,6 +73,37 @@ root:
     assert hal.arm.pose.position[0] == pytest.approx(0.4 + 0.01 + 0.02)  # dia/4 each
 
 
+def test_ended_by_names_the_nearest_action_in_a_subtree_called_twice(write_tree):
+    """An EndedBy inside a subtree names the subtree's own until; called twice, each call's
+    EndedBy resolves to the until of its own call, not the other's; and a name two untils are
+    equally near to is refused with both paths."""
+    write_tree("""subtree: touch_down
+ports: {depth_m: 0.01}
+root:
+  sequence:
+    - until:
+        name: touch
+        guard: {MaxDownForce: {limit_n: -1.0}}
+        do: {MoveRel: {delta_m: [0, 0, -0.05], speed_mps: 0.01}}
+    - EndedBy: {name: reached, action: touch, ended_by: completed}
+""", "touch_down.yaml")
+    path = write_tree("tree: t\ninclude: [touch_down.yaml]\nroot:\n  sequence:\n"
+                      "    - touch_down: {name: a}\n    - touch_down: {name: b}\n")
+    tree = load_tree(path)
+    assert tree.node("t/a/reached").resolved_path == "t/a/touch"
+    assert tree.node("t/b/reached").resolved_path == "t/b/touch"
+    hal = ScriptedHAL()  # no contact: each touch runs its whole travel, and each EndedBy sees its own
+    result, ex, _ = run_yaml(path, hal)
+    assert result.outcome == "unverified", result.message
+    assert hal.arm.pose.position[2] == pytest.approx(0.25 - 0.05, abs=1e-6)
+    # at the top level, both calls' untils are equally near: refused
+    bad = write_tree("tree: t\ninclude: [touch_down.yaml]\nroot:\n  sequence:\n"
+                     "    - touch_down: {name: a}\n    - touch_down: {name: b}\n"
+                     "    - EndedBy: {action: touch}\n", "bad.yaml")
+    with pytest.raises(TreeError, match="matches 2 .*t/a/touch, t/b/touch"):
+        load_tree(bad)
+
+
 def test_gripper_actions(write_tree):
     path = write_tree("""
 tree: t

@@ -174,7 +174,7 @@ def test_robust_nut_threads_on_when_the_first_thread_gives_up(gave_up_nut):
     assert held, "the lift must be stopped by its force guard, not pull the nut off the thread"
     for node in ("reseat/reseat_and_rethread/lift_or_caught/caught/let_go_caught",
                  "reseat/reseat_and_rethread/thread_reseated",
-                 "reseat/reseat_and_rethread/torque_reached_reseated"):
+                 "reseat/reseat_and_rethread/thread_reseated/torque_reached"):
         assert _events(result, node, "SUCCESS"), (node, result.message)
     # the search for a dropped nut never ran
     assert not [e for e in result.events if "/repick/" in e["node"]]

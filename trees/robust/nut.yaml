@@ -10,8 +10,8 @@
 # the paper's listing: the gripper opens before the safe pose.
 tree: nut_robust
 task: nut
-include: [subtrees/probe_hole_x.yaml, subtrees/insert_part_spiral_pressed.yaml, subtrees/check_nut_seat.yaml,
-          subtrees/torque_audit.yaml]
+include: [subtrees/probe_hole_x.yaml, subtrees/insert_part_spiral_pressed.yaml, subtrees/thread_nut.yaml,
+          subtrees/check_nut_seat.yaml, subtrees/torque_audit.yaml]
 root:
   sequence:
     name: nut
@@ -52,32 +52,7 @@ root:
       - fallback:
           name: thread_or_repick
           children:
-            - sequence:
-                name: first_attempt
-                children:
-                  - Thread:
-                      name: thread
-                      pose: "{/stud_probed}"
-                      offset_m: [0, 0, 0.013]  # pad tips ~2.5 mm above the nut bottom, clear of the washer when it seats
-                      n_flats: 2
-                      pitch_m: 0.00175
-                      angular_speed_radps: 1.0 # twice the default 0.5: the catch takes up to ~14 turns of 120 deg
-                                               # and each is two wrist moves; development seeds 650000-650009:
-                                               # 9/10 assembled, 143-229 s (docs/trees.md, "Robust nut: faster
-                                               # first turns"). The tighten stays at 0.5, and the audit below
-                                               # is what makes a faster turn safe to verify
-                      hold_force_n: 5.0        # beyond the paper: once a turn ends pressing the nut harder than
-                                               # this, add no descent until it comes down (the paper's open-loop
-                                               # descent drove the pads 4-5 mm down the flats of a nut that took
-                                               # 2-3 turns to catch; their tips then reached the washer 2.7 mm
-                                               # before the nut seated). docs/trees.md
-                      min_grip_width_m: 0.015  # beyond the paper: the fingers closing under 15 mm hold no nut (its
-                                               # flats are 19 mm: 18.6-21.6 mm at every grip of the 38 assembled
-                                               # trials of 4232e02; the stud is 12). The nuts that fell off the stud
-                                               # at the first release (seeds 670016, 670026) were turned 39 more
-                                               # times on empty fingers, ~210 s each; now the Thread fails at once
-                      guard: {MaxTorqueZ: {name: finger_tight, limit_nm: 0.4}}   # Tz_limit
-                  - EndedBy: {name: torque_reached, action: thread, ended_by: guard}   # not max_steps
+            - thread_nut: {name: first_attempt, stud_pose: "{/stud_probed}"}
             # beyond the paper (issue #10's "nut hanging or not engaged: re-pick"): the Thread
             # gave up after max_steps turns without reaching its torque. Take the nut at the
             # Thread's grip height and lift it off the stud's lead-in (guarded: a nut that has
@@ -128,18 +103,7 @@ root:
                                   - EndedBy: {name: held_on_thread, action: lift, ended_by: guard}
                                   - OpenGripper: {name: let_go_caught}
                       - MoveAbs: {name: safe_reseated, pose: "{x_safe}"}
-                      - Thread:
-                          name: thread_reseated
-                          pose: "{/stud_probed}"
-                          offset_m: [0, 0, 0.013]
-                          max_steps: 30
-                          n_flats: 2
-                          pitch_m: 0.00175
-                          angular_speed_radps: 1.0
-                          hold_force_n: 5.0
-                          min_grip_width_m: 0.015
-                          guard: {MaxTorqueZ: {name: finger_tight_reseated, limit_nm: 0.4}}
-                      - EndedBy: {name: torque_reached_reseated, action: thread_reseated, ended_by: guard}
+                      - thread_nut: {name: thread_reseated, stud_pose: "{/stud_probed}", max_steps: 30}
             - force_failure:           # the re-seat failed (or found no nut): let go, and go on
                 name: let_go_after_reseat
                 child: {OpenGripper: {name: release_after_reseat}}
@@ -177,21 +141,10 @@ root:
                           push_max_m: 0.01
                       - OpenGripper: {name: release_again}
                       - MoveAbs: {name: safe_again, pose: "{x_safe}"}
-                      - Thread:
-                          name: thread_again
-                          pose: "{/stud_probed}"
-                          offset_m: [0, 0, 0.013]
-                          max_steps: 30          # inside the timeout (a Thread cut off by it stops with
-                                                 # the fingers closed; the cleanup below opens them). 20
-                                                 # was too few: the forced drop of tests/test_recovery.py
-                                                 # caught after about 20 turns
-                          n_flats: 2
-                          pitch_m: 0.00175
-                          angular_speed_radps: 1.0
-                          hold_force_n: 5.0
-                          min_grip_width_m: 0.015
-                          guard: {MaxTorqueZ: {name: finger_tight_again, limit_nm: 0.4}}
-                      - EndedBy: {name: torque_reached_again, action: thread_again, ended_by: guard}
+                      # 30 turns inside the timeout (a Thread cut off by it stops with the fingers
+                      # closed; the cleanup below opens them). 20 was too few: the forced drop of
+                      # tests/test_recovery.py caught after about 20 turns
+                      - thread_nut: {name: thread_again, stud_pose: "{/stud_probed}", max_steps: 30}
             - force_failure:           # the re-pick failed or ran out of time: let go, and still fail
                 name: let_go_after_repick
                 child: {OpenGripper: {name: release_after_repick}}
