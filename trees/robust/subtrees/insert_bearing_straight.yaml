@@ -5,6 +5,7 @@
 # bearing held (Pickpart with pick_depth_m -0.006: the TCP 6 mm above the flange top) and
 # writes what the check writes ({/plate_touch}, {/flange_touch_a}, {/flange_touch_b}).
 subtree: insert_bearing_straight
+include: [check_bearing_seat.yaml]
 ports:
   hole_pose: Pose            # the probed hole centre ({/hole_probed}), at the plate top
 root:
