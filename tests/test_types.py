@@ -1,6 +1,8 @@
 """hal/types.py: the rotation-vector conversion on Python floats against the numpy form it
 replaced (kept here as the reference), near 0, in general and near pi (a tool pointing down)."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -41,16 +43,26 @@ def test_rotvec_on_floats_matches_the_numpy_form():
     mats += [np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0]), np.eye(3),
              np.array([[1.0, -0.0, 0.0], [-0.0, -1.0, -0.0], [0.0, -0.0, -1.0]])]
     worst = 0.0
-    exact = 0
+    inexact = []
+    same_atan2 = 0
     for m in mats:
         new, ref = matrix_to_rotvec(m), numpy_matrix_to_rotvec(m)
         assert new.shape == (3,)
         worst = max(worst, float(np.max(np.abs(new - ref))))
-        exact += bool(np.array_equal(new, ref) and np.array_equal(np.signbit(new), np.signbit(ref)))
-    # the same operations in the same order: exact where numpy's 3-vector dot is a plain sum
-    # (it was on the development machine: exact == len(mats)); never more than rounding apart
+        # numpy's arctan2 is its own (SIMD) implementation where the CPU has one (AVX-512: it
+        # differs from libm's atan2 by an ulp in ~8 % of arguments); the comparison is exact
+        # wherever the two agree on this matrix's angle
+        sin_t = float(np.linalg.norm(0.5 * np.array([m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]])))
+        cos_t = float(np.clip((np.trace(m) - 1.0) / 2.0, -1.0, 1.0))
+        if float(np.arctan2(sin_t, cos_t)) == math.atan2(sin_t, cos_t):
+            same_atan2 += 1
+            if not (np.array_equal(new, ref) and np.array_equal(np.signbit(new), np.signbit(ref))):
+                inexact.append(m)
+    # the same operations in the same order: exact (sign of zero included) wherever the two
+    # atan2 agree, and never more than rounding apart
     assert worst <= 1e-15, worst
-    assert exact >= 0.99 * len(mats), (exact, len(mats))
+    assert same_atan2 >= len(mats) // 2, (same_atan2, len(mats))
+    assert not inexact, (len(inexact), inexact[:2])
 
 
 def test_rotvec_round_trip_and_pose_list():
