@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bt_assembly.executive import EXIT_FAILURE, EXIT_SUCCESS, EXIT_UNVERIFIED, verdict_of
-from hal.types import Pose, Wrench
+from hal.types import MotionStatus, Pose, Wrench
 from helpers import run_yaml
 from scripted_hal import DOWN, ScriptedHAL, spring_surface
 
@@ -338,3 +338,45 @@ def test_grip_width_tells_a_held_part_from_empty_fingers(write_tree, part_m):
     expect = part_m is not None and 0.015 <= part_m <= 0.023
     assert (result.outcome == "success") is expect, (part_m, width, result.message)
     assert f"fingers {width * 1e3:.1f} mm apart" in holds[0]["feedback"]
+
+
+@pytest.mark.parametrize("debounce", [True, False])
+def test_nut_check_is_not_ended_by_one_noise_sample(write_tree, debounce):
+    """check_nut_seat on a seated nut (its top 12.5 mm above the plate) with one wrist sample of
+    -1.05 N early in the nut touch, past F_t = 1 N, as on seed 772082 (578fdb9): with the
+    subtree's 2-of-3 debounce the touch goes on to the nut and the check passes; with a guard
+    that trips on one sample (trip_count 1, the tree before) the touch stops on the spike, 7 mm
+    above the nut, and a seated nut is judged high."""
+    from pathlib import Path
+
+    check = Path(__file__).resolve().parents[1] / "trees" / "robust" / "subtrees" / "check_nut_seat.yaml"
+    stud = [0.4, 0.0, 0.255, 3.141592653589793, 0, 0]  # the stud top 15 mm above the plate at 0.240
+    plate_z, nut_top_z = 0.240, 0.240 + 0.0125
+    spring = 2000.0
+    spiked = []
+
+    def fn(hal):
+        x, y, z = hal.arm.pose.position
+        top = nut_top_z if abs(y) < 0.02 else plate_z  # the nut under the stud, the plate 40 mm off
+        if abs(y) < 0.02 and not spiked and z < nut_top_z + 0.007 and hal.arm.status == MotionStatus.MOVING:
+            spiked.append(z)
+            return Wrench([0, 0, -1.05], [0, 0, 0])
+        depth = top - z
+        return Wrench([0, 0, -spring * depth if depth > 0 else 0.0], [0, 0, 0])
+
+    ports = "" if debounce else ", trip_count: 1, trip_window: 1"
+    tree = f"""
+tree: t
+include: [{check}]
+root:
+  sequence:
+    - check_nut_seat: {{name: check, stud_pose: {stud}{ports}}}
+    - Verified: {{name: verified, evidence: "nut top at its seat height"}}
+"""
+    hal = ScriptedHAL(start=Pose([0.4, 0.0, 0.3], DOWN), wrench_fn=fn)
+    result, ex, built = run_yaml(write_tree(tree), hal)
+    assert spiked, "the spike must have been read during the nut touch"
+    if debounce:
+        assert result.outcome == "success", result.message
+    else:
+        assert result.outcome == "failure" and "t/check/seated failed" in result.message, result.message

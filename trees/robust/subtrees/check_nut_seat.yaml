@@ -10,6 +10,11 @@ ports:
   nut_top_m: 0.0125          # seated: 2.5 mm washer + 10 mm nut above the plate (sim/data/board.yaml)
   seat_tolerance_m: 0.0004   # the seat spec (0.5 mm, sim/data/board.yaml seat_gap_m) less a 0.1 mm guard band
   touch_speed_mps: 0.01      # guarded moves (authors' code: 0.01 m/s)
+  trip_count: 2              # the touches stop on 2 of the last 3 wrist samples past F_t, not on one: seed
+  trip_window: 3             # 772082 (578fdb9) read one sample of -1.045 N between -0.38 and -0.39 N 22 ms
+                             # into the nut touch, and a seated nut was judged 11.7 mm high (docs/results/
+                             # robust-2026-12-24/README.md); the later stop, 2-4 ms at 10 mm/s, is the same
+                             # for both touches and cancels in the height compared
 root:
   sequence:
     name: check
@@ -22,7 +27,8 @@ root:
       - until:
           name: touch_plate
           on_complete: failure
-          guard: {WrenchThreshold: {name: plate_contact, axis: fz, trip_when: below, limit: -1.0}}  # F_t
+          guard: {WrenchThreshold: {name: plate_contact, axis: fz, trip_when: below, limit: -1.0,
+                                     trip_count: "{trip_count}", trip_window: "{trip_window}"}}  # F_t
           do: {MoveRel: {name: down, delta_m: [0, 0, -0.025], speed_mps: "{touch_speed_mps}"}}
       - MeasureTcp: {name: at_plate, pose: "{/plate_touch}"}
       - MoveRel: {name: up_plate, delta_m: [0, 0, 0.03], speed_mps: 0.05}
@@ -31,7 +37,8 @@ root:
       - until:
           name: touch_nut
           on_complete: failure
-          guard: {WrenchThreshold: {name: nut_contact, axis: fz, trip_when: below, limit: -1.0}}  # F_t
+          guard: {WrenchThreshold: {name: nut_contact, axis: fz, trip_when: below, limit: -1.0,
+                                     trip_count: "{trip_count}", trip_window: "{trip_window}"}}  # F_t
           do: {MoveRel: {name: down, delta_m: [0, 0, -0.025], speed_mps: "{touch_speed_mps}"}}
       - MeasureTcp: {name: at_nut, pose: "{/nut_touch}"}
       - MoveRel: {name: up_nut, delta_m: [0, 0, 0.03], speed_mps: 0.05}
