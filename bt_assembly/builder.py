@@ -14,6 +14,7 @@ call's node path), and ``{/key}`` is always the global entry.
 from __future__ import annotations
 
 import copy
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -730,15 +731,9 @@ class Builder:
 
 def _nearest(paths: list[str], path: str) -> list[str]:
     """Those of ``paths`` that share the most leading path segments with ``path``."""
-    def shared(p: str) -> int:
-        n = 0
-        for a, b in zip(p.split("/"), path.split("/")):
-            if a != b:
-                break
-            n += 1
-        return n
-    best = max(shared(p) for p in paths)
-    return [p for p in paths if shared(p) == best]
+    shared = {p: len(os.path.commonprefix([p.split("/"), path.split("/")])) for p in paths}
+    best = max(shared.values())
+    return [p for p in paths if shared[p] == best]
 
 
 # ---------------------------------------------------------------------------------------

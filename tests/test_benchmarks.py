@@ -206,3 +206,35 @@ def test_bias_settle_reads_a_recorded_bias_wait(tmp_path, capsys):
     row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("| bias_down"))
     early, late = (float(cell.split("/")[0]) for cell in row.strip("|").split("|")[2:4])
     assert 1.0 < early < 2.0 and late < 0.05, row
+
+
+def test_phase_times_sums_each_node_over_the_verified_trials(tmp_path, capsys):
+    """"phase_times.py" on three synthetic trials: two verified (one of them tamped), one
+    failed. Each row is the mean HAL time per counted trial under that node; the failed trial
+    never counts, and --without leaves out the tamped one."""
+
+    def trial(seed, exit_code, nodes):
+        d = tmp_path / "tree" / f"seed_{seed}"
+        d.mkdir(parents=True)
+        rows, t = ["t_s,running_node"], 0.0
+        for node, seconds in nodes:
+            for _ in range(int(round(seconds / 0.002))):
+                rows.append(f"{t:.4f},{node}")
+                t += 0.002
+        rows.append(f"{t:.4f},")
+        (d / "timeseries.csv").write_text("\n".join(rows) + "\n")
+        (d / "events.jsonl").write_text("".join(json.dumps({"node": n}) + "\n" for n, _ in nodes))
+        (d / "summary.json").write_text(json.dumps({"exit_code": exit_code, "success_predicate": exit_code == 0,
+                                                    "duration_s": round(t, 3)}))
+
+    trial(1, 0, [("r/pick/close", 1.0), ("r/insert/push", 2.0)])
+    trial(2, 0, [("r/pick/close", 1.0), ("r/insert/tamp_and_check/tamp", 4.0)])
+    trial(3, 1, [("r/pick/close", 9.0)])
+    bench = _load("phase_times.py")
+    assert bench["main"]([str(tmp_path / "tree"), "--depth", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "2 trials" in out and "| pick | 1.00 |" in out and "| insert | 3.00 |" in out, out
+    assert bench["main"]([str(tmp_path / "tree"), "--depth", "2", "--without", "tamp_and_check"]) == 0
+    out = capsys.readouterr().out
+    assert "1 trials" in out and "| insert/push | 2.00 |" in out and "tamp" not in out, out
+    assert bench["main"]([str(tmp_path / "missing")]) == 2

@@ -78,7 +78,6 @@ def test_ended_by_names_the_nearest_action_in_a_subtree_called_twice(write_tree)
     EndedBy resolves to the until of its own call, not the other's; and a name two untils are
     equally near to is refused with both paths."""
     write_tree("""subtree: touch_down
-ports: {depth_m: 0.01}
 root:
   sequence:
     - until:

@@ -351,18 +351,17 @@ def test_nut_check_is_not_ended_by_one_noise_sample(write_tree, debounce):
 
     check = Path(__file__).resolve().parents[1] / "trees" / "robust" / "subtrees" / "check_nut_seat.yaml"
     stud = [0.4, 0.0, 0.255, 3.141592653589793, 0, 0]  # the stud top 15 mm above the plate at 0.240
-    plate_z, nut_top_z = 0.240, 0.240 + 0.0125
-    spring = 2000.0
+    nut_top_z = 0.240 + 0.0125
+    plate, nut = spring_surface(z_surface=0.240), spring_surface(z_surface=nut_top_z)
     spiked = []
 
     def fn(hal):
-        x, y, z = hal.arm.pose.position
-        top = nut_top_z if abs(y) < 0.02 else plate_z  # the nut under the stud, the plate 40 mm off
-        if abs(y) < 0.02 and not spiked and z < nut_top_z + 0.007 and hal.arm.status == MotionStatus.MOVING:
+        over_nut = abs(hal.arm.pose.position[1]) < 0.02  # the nut under the stud, the plate 40 mm off
+        z = hal.arm.pose.position[2]
+        if over_nut and not spiked and z < nut_top_z + 0.007 and hal.arm.status == MotionStatus.MOVING:
             spiked.append(z)
             return Wrench([0, 0, -1.05], [0, 0, 0])
-        depth = top - z
-        return Wrench([0, 0, -spring * depth if depth > 0 else 0.0], [0, 0, 0])
+        return nut(hal) if over_nut else plate(hal)
 
     ports = "" if debounce else ", trip_count: 1, trip_window: 1"
     tree = f"""

@@ -11,7 +11,8 @@ ports:
   max_steps: 40                # turns without the torque before giving up (Thread's default)
   angular_speed_radps: 1.0     # twice Thread's 0.5: the catch takes up to ~14 turns of 120 deg and each is
                                # two wrist moves; development seeds 650000-650009: 9/10 assembled,
-                               # 143-229 s (docs/trees.md, "Robust nut: faster first turns")
+                               # 143-229 s (docs/trees.md, "Robust nut: faster first turns"); the tighten
+                               # stays at 0.5, and the torque audit is what makes a faster turn safe to verify
   hold_force_n: 5.0            # beyond the paper: once a turn ends pressing the nut harder than this, add no
                                # descent until it comes down (the paper's open-loop descent drove the pads
                                # 4-5 mm down the flats of a nut that took 2-3 turns to catch; their tips then
