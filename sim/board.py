@@ -93,6 +93,12 @@ def apply_solver_settings(spec: mujoco.MjSpec, cfg: Optional[dict] = None) -> No
                         "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}[s["cone"]]
     spec.option.impratio = float(s["impratio"])
     spec.option.noslip_iterations = int(s.get("noslip_iterations", 0))
+    # the convex collider's stopping tolerance (board.yaml says why it is below MuJoCo's 1e-6)
+    if "ccd_tolerance" in s:
+        tol = float(s["ccd_tolerance"])
+        if not tol > 0.0:
+            raise BoardConfigError(f"board.yaml solver.ccd_tolerance must be > 0, got {s['ccd_tolerance']!r}")
+        spec.option.ccd_tolerance = tol
     # MuJoCo 4 has multi-point CCD on by default (a disable flag); older versions enable it.
     if hasattr(mujoco.mjtDisableBit, "mjDSBL_MULTICCD"):
         bit = int(mujoco.mjtDisableBit.mjDSBL_MULTICCD)

@@ -77,11 +77,13 @@ def line_strip_half_width(r_tip_m: float, length_m: float, e_star_pa: float, for
 
 
 # the cell's numbers (docs/bench-tests.md "Grasp"): polyurethane pad, E* ~ 40 MPa (~90A);
-# the trees' 40 N grip; the pulley rim R 16 mm; the nut's flat 19 / sqrt(3) mm wide
+# the trees' 40 N grip; the pulley rim R 16 mm; the nut's flat 19 / sqrt(3) mm wide; the
+# bearing's flange rim R 25 mm (held on the tip's edge, as the pulley)
 PAD_E_STAR_PA = 40e6
 GRIP_N = 40.0
 PULLEY_RIM_R_M = 0.016
 NUT_FLAT_M = 0.019 / math.sqrt(3.0)
+BEARING_FLANGE_R_M = 0.025
 
 
 def main(argv: list[str]) -> None:
@@ -91,6 +93,10 @@ def main(argv: list[str]) -> None:
               f"approach {p.approach_m * 1e3:.2f} mm, mean lever {p.mean_lever_m * 1e3:.2f} mm, "
               f"torsional/point {p.torsional_m(0.5):.2e} m; nut flat strip b "
               f"{line_strip_half_width(r, NUT_FLAT_M, PAD_E_STAR_PA, GRIP_N) * 1e3:.2f} mm")
+        q = crossed_cylinders(r, BEARING_FLANGE_R_M, PAD_E_STAR_PA, GRIP_N)
+        print(f"tip R {r * 1e3:g} mm on the bearing's flange rim: ellipse {q.a_m * 1e3:.2f} x "
+              f"{q.b_m * 1e3:.2f} mm, approach {q.approach_m * 1e3:.2f} mm, mean lever "
+              f"{q.mean_lever_m * 1e3:.2f} mm (one contact point per pad: mu_spin = mu x lever)")
 
 
 if __name__ == "__main__":

@@ -12,6 +12,12 @@ solver:
   cone: elliptic               # torsional friction in the finger pads
   impratio: 10
   multiccd: true               # several contacts per convex pair (flat faces on boxes)
+  ccd_tolerance: 1.0e-6        # the convex collider's (GJK/EPA) stopping tolerance, m: MuJoCo's
+  # default. At 1e-6 a flange lying flat on the plate can get a phantom contact millimetres deep on a
+  # plate box's side face (23 of 3000 flat seated poses; none at 1e-7 or finer): a known defect,
+  # kept because at 1e-7 and finer the released cocked pulley's jam unwinds (bench test) unless
+  # noslip runs ~30 iterations, whose cost is not measured yet (docs/bench-tests.md "Phantom
+  # contacts and rattle")
   noslip_iterations: 3         # without it MuJoCo's soft friction lets a wedged bearing creep
                                # into the hole within ~10 s of release (tried: 2 deg wedge,
                                # seated after 10 s with 0, stayed jammed with 3 and with 10);
@@ -144,7 +150,18 @@ friction:
   # strip b = sqrt(4 F R / (pi L E*)) = 0.48 mm -> 1.42e-4 m; the board's stiff contact gives
   # 0.08-0.10 mm approach there, the line-contact estimate ~0.13 mm: left stiff. The bearing is
   # still held on its flange by the flat face above the tip. docs/bench-tests.md "Grasp".
-  finger_bearing: {friction: [0.5, 0.00044, 0.0001], condim: 4}   # pad face vs steel flange
+  # Bearing: gripped with the tips 1.4 mm above the flange's bottom (Pickpart pick_depth_m
+  # -6 mm), so the tip's edge meets the flange's rim as it meets the pulley's: crossed cylinders
+  # (tip R 2 mm, rim R 25 mm), Hertz at 40 N an ellipse 4.0 x 0.77 mm, approach 0.43 mm
+  # (python -m sim.hertz). Same pad, same contact: it takes the pulley pair's softness and sinks
+  # 0.31 mm. The round rim gives one contact point per pad (the pulley's 32-gon gives 8), so the
+  # point carries the whole patch's spin friction, mu x mean|r| = 0.5 x 1.56 mm = 7.8e-4 m.
+  # Before: the board's stiff contact (0.05 mm), with the pulley's old flat-pad 4.4e-4 m; at
+  # MuJoCo's stiffest time constant on both pads at once, a held bearing that met the hole
+  # rattled between them (single-step contact forces of 0.4-4.6 kN, safety stops;
+  # docs/bench-tests.md "Phantom contacts and rattle").
+  finger_bearing: {friction: [0.5, 0.00078, 0.0001], condim: 4,   # tip edge vs steel flange rim
+                   solimp: [0.8, 0.9, 0.001, 0.5, 2.0], solref: [0.002, 1.0]}
   finger_pulley: {friction: [0.5, 0.00024, 0.0001], condim: 4,    # fingertip vs aluminium rim
                   solimp: [0.8, 0.9, 0.001, 0.5, 2.0], solref: [0.002, 1.0]}
   finger_nut: {friction: [0.5, 0.000142, 0.0001], condim: 4,      # fingertip vs steel flats

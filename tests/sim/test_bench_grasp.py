@@ -19,6 +19,11 @@ and the nut's flats on two lines across them. Hand calculations:
     the nut's line across its flat, M = 2 mu F L / 4 for uniform pressure (MuJoCo puts the
     line's two ends at L / 2: twice that, a limit stated in the docs).
 - the compliant pulley pad sinks in by the Hertz approach, 0.46 mm at 40 N.
+
+The bearing is held on its flange's rim by the tips' edges, as the pulley (tip R 2 mm on the
+rim R 25 mm: an ellipse 4.0 x 0.77 mm, approach 0.43 mm): the same slip and tilt tests, its
+pad's sink against the Hertz approach, and a push along the pad normal that must not make it
+rattle between the pads.
 """
 
 import math
@@ -32,7 +37,8 @@ from sim import hertz
 from sim.hal import SimHAL
 
 GRIP_N = 40.0            # the trees' Pickpart force_n (the paper's gripper force is not published)
-PICK = {"pulley": (0.032, 0.010, -0.003), "nut": (0.019, 0.010, -0.003)}  # width, height, pick_depth_m
+# width, height of the part's located top above its origin, pick_depth_m (the trees' Pickparts)
+PICK = {"pulley": (0.032, 0.010, -0.003), "nut": (0.019, 0.010, -0.003), "bearing": (0.050, 0.006, -0.006)}
 
 
 def _run(hal, device, n=20000):
@@ -65,7 +71,7 @@ def _grasp(task: str):
     return hal
 
 
-@pytest.fixture(params=["pulley", "nut"])
+@pytest.fixture(params=["pulley", "nut", "bearing"])
 def held(request):
     return request.param, _grasp(request.param)
 
@@ -174,14 +180,18 @@ def test_held_part_tilts_about_the_finger_axis_at_the_patch_torque(held):
     cone = _cone_tilt_torque(contacts, mu, mu_spin)
     if task == "pulley":
         continuum = 2.0 * _hertz_pulley(hal).spin_torque_nm(mu, grip)
+    elif task == "bearing":   # the tip's ellipse on the flange rim (one contact point per pad)
+        continuum = 2.0 * _hertz_bearing(hal).spin_torque_nm(mu, grip)
     else:
         continuum = 2.0 * mu * grip * NUT_FLAT_M / 4.0
     # torque about base X = tool X, the finger opening axis (the hand's home orientation)
     load = _ramp(hal, task, 3, 0.2, 3.0 * max(cone, continuum), lambda dp, dt: dt > 1.0)
     assert load is not None, "the part never tilted"
     assert load == pytest.approx(cone, rel=0.20), (task, load, cone, contacts)
-    if task == "pulley":
+    if task in ("pulley", "bearing"):
         # the small patch of the paper's tapered fingertips: within 35 % of the Hertz ellipse's
+        # (the bearing's single point per pad has mu_spin = mu x the ellipse's mean lever, so
+        # there the check is of the cone bound's pivot, not of an independent number)
         assert load == pytest.approx(continuum, rel=0.35), (load, continuum)
     else:
         # MuJoCo resolves the line across the flat into its two ends: twice the continuum
@@ -194,3 +204,41 @@ def test_compliant_pulley_pad_sinks_in_by_the_hertz_approach():
     deepest = max(c[3] for c in contacts)
     approach = _hertz_pulley(hal).approach_m
     assert 0.65 * approach < deepest < 1.3 * approach, (deepest, approach, contacts)
+
+
+def _hertz_bearing(hal):
+    """The tip's Hertz ellipse on the bearing's flange rim: 4.0 x 0.77 mm, approach 0.43 mm."""
+    return hertz.crossed_cylinders(float(hal.cell["gripper"]["tip_radius_m"]), hertz.BEARING_FLANGE_R_M,
+                                   hertz.PAD_E_STAR_PA, GRIP_N)
+
+
+def test_compliant_bearing_pad_sinks_in_by_the_hertz_approach():
+    """As the pulley's: the tip's edge on the flange's rim (the board's stiff contact sank 0.05 mm)."""
+    hal = _grasp("bearing")
+    contacts = _pad_contacts(hal, "bearing")
+    deepest = max(c[3] for c in contacts)
+    approach = _hertz_bearing(hal).approach_m
+    assert approach == pytest.approx(4.3e-4, rel=0.02)
+    assert 0.65 * approach < deepest < 1.3 * approach, (deepest, approach, contacts)
+
+
+def test_held_bearing_pushed_along_the_pad_normal_does_not_rattle():
+    """A 20 N push on the held bearing along the pad normal for 0.2 s (what a hole wall gives it),
+    then 0.4 s free: statically one pad carries grip + push = 60 N; allow twice that for the
+    transient. With the stiff pad contact the bearing rattled between the pads and the arm's
+    protective stop tripped (wrist 11 Nm)."""
+    hal = _grasp("bearing")
+    m, d = hal.scene.model, hal.scene.data
+    b, h = m.body("bearing").id, m.body("hand").id
+    normal = d.xmat[h].reshape(3, 3)[:, 0]
+    push, worst = 20.0, 0.0
+    f6 = np.zeros(6)
+    for k in range(300):
+        d.xfrc_applied[b, :3] = normal * (push if k < 100 else 0.0)
+        hal.step()               # a protective stop raises HalFault: the test fails
+        for i in range(d.ncon):
+            mujoco.mj_contactForce(m, d, i, f6)
+            worst = max(worst, abs(float(f6[0])))
+    d.xfrc_applied[b] = 0.0
+    assert worst < 2.0 * (GRIP_N + push), f"contact force {worst:.0f} N"
+    assert _grip_n(hal) == pytest.approx(GRIP_N, rel=0.05)

@@ -1,0 +1,90 @@
+"""Bench test of the convex collider on the bearing's fits (docs/bench-tests.md "Phantom
+contacts"): a part lying flat or standing inside its clearance must get only the contacts
+its geometry has.
+
+MuJoCo's convex collider (GJK/EPA with multi-point contacts) stops at ``ccd_tolerance``
+(default 1e-6 m). This board's contact depths at rest are 1-10 um and its radial clearances
+10-60 um, so at the default the collider can pick the wrong face of a box: a flange lying
+flat on the plate got a contact 4.2 mm deep on the side face of a plate box (trial seed 770001,
+t = 14.864 s, while the fingers opened over a seated bearing), which kicked the bearing 0.8 mm
+sideways in 2 ms. board.yaml's ``solver.ccd_tolerance`` stays at MuJoCo's default for now: below it the
+released cocked pulley's jam unwinds (test_bench_jams) unless noslip runs ~30 iterations. So the
+phantom test is a strict xfail: it documents the defect and fails (XPASS) once it is gone.
+Board-only scenes (no arm, no hand).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hal.types import rpy_to_matrix
+
+from test_bench_jams import CFG, Bench
+
+MUJOCO_DEFAULT_CCD_TOLERANCE = 1e-6
+PHANTOM_M = 1e-4   # 10x the deepest contact of a part at rest on this board (~10 um)
+
+
+def _bearing_contacts(s: Bench) -> list[tuple[float, str, str]]:
+    b = s.bid("bearing")
+    out = []
+    for i in range(s.d.ncon):
+        c = s.d.contact[i]
+        if b in (s.m.geom_bodyid[c.geom1], s.m.geom_bodyid[c.geom2]):
+            out.append((float(c.dist), s.m.geom(c.geom1).name, s.m.geom(c.geom2).name))
+    return out
+
+
+def _rested_bearing() -> tuple[Bench, np.ndarray]:
+    s = Bench("bearing")
+    hole = s.info.truth["hole"].position
+    s.set_free("bearing", hole + np.array([0.0, 0.0, CFG["parts"]["bearing"]["body_length_m"] + 0.0005]), np.eye(3))
+    s.step(500)                       # drops in and settles on its flange
+    return s, s.pose("bearing")[0]
+
+
+def _flat_seated_poses(s: Bench, rest: np.ndarray, n: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Seated as at rest, moved within the clearance, any yaw, level to 0.002 deg, 0-2 um into
+    the plate (the pose of a bearing the fingers have just let go of)."""
+    rng = np.random.default_rng(0)
+    hole = s.info.truth["hole"].position
+    poses = []
+    for _ in range(n):
+        off = rng.uniform(-4e-5, 4e-5, 2)
+        tx, ty = rng.normal(0.0, math.radians(0.002), 2)
+        poses.append((np.r_[hole[:2] + off, rest[2] + rng.uniform(-2e-6, 5e-7)],
+                      rpy_to_matrix(tx, ty, rng.uniform(-math.pi, math.pi))))
+    return poses
+
+
+def _deepest(s: Bench, poses, tolerance: float) -> np.ndarray:
+    s.m.opt.ccd_tolerance = tolerance
+    deepest = []
+    for p, r in poses:
+        s.set_free("bearing", p, r)      # mj_forward: collision at this pose
+        deepest.append(min((c[0] for c in _bearing_contacts(s)), default=0.0))
+    return np.array(deepest)
+
+
+def test_a_finer_collider_tolerance_removes_the_phantoms():
+    """The same 1500 flat seated poses: phantoms at MuJoCo's default 1e-6 (MuJoCo 4.0; pyproject
+    pins the minor version), none at 1e-7, and the real contacts only a few um deep."""
+    s, rest = _rested_bearing()
+    poses = _flat_seated_poses(s, rest, 1500)
+    at_default = _deepest(s, poses, MUJOCO_DEFAULT_CCD_TOLERANCE)
+    assert (at_default < -PHANTOM_M).sum() >= 1, "no phantom at MuJoCo's default: is the xfail below still true?"
+    assert at_default.min() < -1e-3
+    finer = _deepest(s, poses, 1e-7)
+    assert (finer < -PHANTOM_M).sum() == 0, f"phantom contacts as deep as {finer.min() * 1e3:.2f} mm at 1e-7"
+    assert finer.min() > -2e-5
+
+
+@pytest.mark.xfail(strict=True, reason="board.yaml keeps MuJoCo's ccd_tolerance 1e-6 (see the module docstring)")
+def test_flat_seated_bearing_gets_no_phantom_contact():
+    s, rest = _rested_bearing()
+    assert s.m.opt.ccd_tolerance == CFG["solver"]["ccd_tolerance"]
+    at_board = _deepest(s, _flat_seated_poses(s, rest, 1500), CFG["solver"]["ccd_tolerance"])
+    assert (at_board < -PHANTOM_M).sum() == 0, f"phantom contacts as deep as {at_board.min() * 1e3:.2f} mm"
