@@ -45,7 +45,7 @@ class Peak:
             if self._f6[0] > self.force:
                 c = d.contact[i]
                 self.force, self.time = float(self._f6[0]), float(d.time)
-                self.where = f"{m.geom(c.geom1).name}/{m.geom(c.geom2).name}, {c.dist * 1e6:.0f} um deep"
+                self.where = f"{m.geom(c.geom1).name}/{m.geom(c.geom2).name}, {-c.dist * 1e6:.0f} um deep"
 
 
 def main(argv=None) -> int:

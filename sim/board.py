@@ -81,8 +81,9 @@ def solver_settings(cfg: Optional[dict] = None) -> dict:
     return dict((cfg or load_board_config())["solver"])
 
 
-def apply_solver_settings(spec: mujoco.MjSpec, cfg: Optional[dict] = None) -> None:
-    """Set the global options the board needs (for the cell or a test's own spec)."""
+def apply_solver_settings(spec: mujoco.MjSpec, cfg: Optional[dict] = None, task: Optional[str] = None) -> None:
+    """Set the global options the board needs (for the cell or a test's own spec). ``task``: the
+    scene's task, for the settings board.yaml gives per task (``ccd_tolerance_by_task``)."""
     s = solver_settings(cfg)
     spec.option.timestep = float(s["timestep_s"])
     spec.option.integrator = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -93,11 +94,13 @@ def apply_solver_settings(spec: mujoco.MjSpec, cfg: Optional[dict] = None) -> No
                         "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}[s["cone"]]
     spec.option.impratio = float(s["impratio"])
     spec.option.noslip_iterations = int(s.get("noslip_iterations", 0))
-    # the convex collider's stopping tolerance (board.yaml says why it is below MuJoCo's 1e-6)
+    # the convex collider's stopping tolerance, finer for the tasks board.yaml says why
     if "ccd_tolerance" in s:
-        tol = float(s["ccd_tolerance"])
+        by_task = s.get("ccd_tolerance_by_task") or {}
+        key = f"ccd_tolerance_by_task.{task}" if task in by_task else "ccd_tolerance"
+        tol = float(by_task[task] if task in by_task else s["ccd_tolerance"])
         if not tol > 0.0:
-            raise BoardConfigError(f"board.yaml solver.ccd_tolerance must be > 0, got {s['ccd_tolerance']!r}")
+            raise BoardConfigError(f"board.yaml solver.{key} must be > 0, got {tol!r}")
         spec.option.ccd_tolerance = tol
     # MuJoCo 4 has multi-point CCD on by default (a disable flag); older versions enable it.
     if hasattr(mujoco.mjtDisableBit, "mjDSBL_MULTICCD"):

@@ -230,7 +230,7 @@ def build_scene(task: str, rng: np.random.Generator, cell: dict) -> Scene:
                                            config=cell.get("board"))
         if hasattr(board_mod, "apply_solver_settings"):
             # what the board needs from <option> (board.yaml: solver) wins over cell.yaml
-            board_mod.apply_solver_settings(spec, board_info.config)
+            board_mod.apply_solver_settings(spec, board_info.config, task)
 
     try:
         model = spec.compile()

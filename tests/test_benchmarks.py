@@ -238,3 +238,30 @@ def test_phase_times_sums_each_node_over_the_verified_trials(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "1 trials" in out and "| insert/push | 2.00 |" in out and "tamp" not in out, out
     assert bench["main"]([str(tmp_path / "missing")]) == 2
+
+
+def test_contact_peaks_reports_the_largest_contact_force_and_where():
+    """"contact_peaks.py"'s observer on the bearing's scene: the bearing resting in the tray
+    gives a share of its weight (1.6 N); pressed 0.3 mm into the tray, several times that, on a
+    bearing geom, and the depth reported."""
+    import mujoco
+    from types import SimpleNamespace
+
+    from sim.hal import SimHAL
+
+    bench = _load("contact_peaks.py")
+    hal = SimHAL("bearing", seed=0)
+    m, d = hal.scene.model, hal.scene.data
+    for _ in range(200):
+        hal.step()
+    rest = bench["Peak"]()
+    rest.observe(SimpleNamespace(hal=hal))
+    assert 0.05 < rest.force < 1.6, rest.where      # 0.16 kg: 1.6 N shared by its contacts
+    j = m.body_jntadr[m.body("bearing").id]
+    d.qpos[m.jnt_qposadr[j] + 2] -= 3e-4
+    mujoco.mj_forward(m, d)
+    pressed = bench["Peak"]()
+    pressed.observe(SimpleNamespace(hal=hal))
+    assert pressed.force > 3.0 * rest.force and "bearing" in pressed.where, (pressed.force, pressed.where)
+    assert int(pressed.where.split(", ")[1].split()[0]) > 250, pressed.where   # "301 um deep"
+    hal.close()

@@ -13,11 +13,14 @@ solver:
   impratio: 10
   multiccd: true               # several contacts per convex pair (flat faces on boxes)
   ccd_tolerance: 1.0e-6        # the convex collider's (GJK/EPA) stopping tolerance, m: MuJoCo's
-  # default. At 1e-6 a flange lying flat on the plate can get a phantom contact millimetres deep on a
-  # plate box's side face (23 of 3000 flat seated poses; none at 1e-7 or finer): a known defect,
-  # kept because at 1e-7 and finer the released cocked pulley's jam unwinds (bench test) unless
-  # noslip runs ~30 iterations, whose cost is not measured yet (docs/bench-tests.md "Phantom
-  # contacts and rattle")
+                               # default, for the pulley and the nut
+  ccd_tolerance_by_task:       # finer where the default fails (docs/bench-tests.md "Phantom
+    bearing: 1.0e-8            # contacts and rattle"): at 1e-6 a flange lying flat on the plate
+                               # can get a phantom contact millimetres deep on a plate box's side
+                               # face (23 of 3000 flat seated poses; none at 1e-7 or finer), which
+                               # kicks the bearing sideways. Not for the pulley: at 1e-7 and finer
+                               # its released cocked jam unwinds (bench test) unless noslip runs
+                               # ~30 iterations, whose cost is not measured yet
   noslip_iterations: 3         # without it MuJoCo's soft friction lets a wedged bearing creep
                                # into the hole within ~10 s of release (tried: 2 deg wedge,
                                # seated after 10 s with 0, stayed jammed with 3 and with 10);

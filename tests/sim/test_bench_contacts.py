@@ -7,10 +7,9 @@ MuJoCo's convex collider (GJK/EPA with multi-point contacts) stops at ``ccd_tole
 10-60 um, so at the default the collider can pick the wrong face of a box: a flange lying
 flat on the plate got a contact 4.2 mm deep on the side face of a plate box (trial seed 770001,
 t = 14.864 s, while the fingers opened over a seated bearing), which kicked the bearing 0.8 mm
-sideways in 2 ms. board.yaml's ``solver.ccd_tolerance`` stays at MuJoCo's default for now: below it the
-released cocked pulley's jam unwinds (test_bench_jams) unless noslip runs ~30 iterations. So the
-phantom test is a strict xfail: it documents the defect and fails (XPASS) once it is gone.
-Board-only scenes (no arm, no hand).
+sideways in 2 ms. board.yaml's ``solver.ccd_tolerance_by_task`` sets the bearing's scene finer; the pulley's and
+the nut's stay at MuJoCo's default, because below it the released cocked pulley's jam unwinds
+(test_bench_jams) unless noslip runs ~30 iterations. Board-only scenes (no arm, no hand).
 """
 
 from __future__ import annotations
@@ -18,7 +17,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from hal.types import rpy_to_matrix
 
@@ -69,22 +67,17 @@ def _deepest(s: Bench, poses, tolerance: float) -> np.ndarray:
     return np.array(deepest)
 
 
-def test_a_finer_collider_tolerance_removes_the_phantoms():
-    """The same 1500 flat seated poses: phantoms at MuJoCo's default 1e-6 (MuJoCo 4.0; pyproject
-    pins the minor version), none at 1e-7, and the real contacts only a few um deep."""
-    s, rest = _rested_bearing()
-    poses = _flat_seated_poses(s, rest, 1500)
-    at_default = _deepest(s, poses, MUJOCO_DEFAULT_CCD_TOLERANCE)
-    assert (at_default < -PHANTOM_M).sum() >= 1, "no phantom at MuJoCo's default: is the xfail below still true?"
-    assert at_default.min() < -1e-3
-    finer = _deepest(s, poses, 1e-7)
-    assert (finer < -PHANTOM_M).sum() == 0, f"phantom contacts as deep as {finer.min() * 1e3:.2f} mm at 1e-7"
-    assert finer.min() > -2e-5
-
-
-@pytest.mark.xfail(strict=True, reason="board.yaml keeps MuJoCo's ccd_tolerance 1e-6 (see the module docstring)")
 def test_flat_seated_bearing_gets_no_phantom_contact():
+    """1500 flat seated poses: at the bearing scene's tolerance no contact deeper than 0.1 mm and
+    the real ones a few um; at MuJoCo's default (1e-6; MuJoCo 4.0, pyproject pins the minor
+    version) some of the same poses get one millimetres deep: the defect the setting removes."""
     s, rest = _rested_bearing()
-    assert s.m.opt.ccd_tolerance == CFG["solver"]["ccd_tolerance"]
-    at_board = _deepest(s, _flat_seated_poses(s, rest, 1500), CFG["solver"]["ccd_tolerance"])
+    tol = CFG["solver"]["ccd_tolerance_by_task"]["bearing"]
+    assert s.m.opt.ccd_tolerance == tol < MUJOCO_DEFAULT_CCD_TOLERANCE
+    poses = _flat_seated_poses(s, rest, 1500)
+    at_board = _deepest(s, poses, tol)
     assert (at_board < -PHANTOM_M).sum() == 0, f"phantom contacts as deep as {at_board.min() * 1e3:.2f} mm"
+    assert at_board.min() > -2e-5
+    at_default = _deepest(s, poses, MUJOCO_DEFAULT_CCD_TOLERANCE)
+    assert (at_default < -PHANTOM_M).sum() >= 1, "no phantom at MuJoCo's default: is the setting still needed?"
+    assert at_default.min() < -1e-3

@@ -18,7 +18,7 @@ class Bench:
     def __init__(self, task: str, config: dict | None = None, **options):
         spec = mujoco.MjSpec()
         cfg = load_board_config(config)
-        apply_solver_settings(spec, cfg)
+        apply_solver_settings(spec, cfg, task)
         spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
         self.info = build_board(spec, task, np.random.default_rng(0), perturb=False, config=config or {},
                                 **options)
