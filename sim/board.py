@@ -94,14 +94,25 @@ def apply_solver_settings(spec: mujoco.MjSpec, cfg: Optional[dict] = None, task:
                         "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}[s["cone"]]
     spec.option.impratio = float(s["impratio"])
     spec.option.noslip_iterations = int(s.get("noslip_iterations", 0))
-    # the convex collider's stopping tolerance, finer for the tasks board.yaml says why
+    # the convex collider's stopping tolerance, finer for the tasks board.yaml says why (task
+    # None or "all", whose board holds every part: the default)
+    by_task = s.get("ccd_tolerance_by_task") or {}
+    unknown = sorted(set(by_task) - set(TASKS))
+    if unknown:
+        raise BoardConfigError(f"board.yaml solver.ccd_tolerance_by_task: unknown task {unknown[0]!r} "
+                               f"(one of {', '.join(TASKS)})")
+    if by_task and "ccd_tolerance" not in s:
+        raise BoardConfigError("board.yaml solver.ccd_tolerance_by_task needs solver.ccd_tolerance (the default)")
     if "ccd_tolerance" in s:
-        by_task = s.get("ccd_tolerance_by_task") or {}
-        key = f"ccd_tolerance_by_task.{task}" if task in by_task else "ccd_tolerance"
-        tol = float(by_task[task] if task in by_task else s["ccd_tolerance"])
-        if not tol > 0.0:
-            raise BoardConfigError(f"board.yaml solver.{key} must be > 0, got {tol!r}")
-        spec.option.ccd_tolerance = tol
+        values = {"ccd_tolerance": s["ccd_tolerance"], **{f"ccd_tolerance_by_task.{t}": v for t, v in by_task.items()}}
+        for key, raw in values.items():   # every entry checked, not only the one this task uses
+            try:
+                ok = float(raw) > 0.0
+            except (TypeError, ValueError):
+                raise BoardConfigError(f"board.yaml solver.{key} must be a number, got {raw!r}") from None
+            if not ok:
+                raise BoardConfigError(f"board.yaml solver.{key} must be > 0, got {raw!r}")
+        spec.option.ccd_tolerance = float(by_task[task] if task in by_task else s["ccd_tolerance"])
     # MuJoCo 4 has multi-point CCD on by default (a disable flag); older versions enable it.
     if hasattr(mujoco.mjtDisableBit, "mjDSBL_MULTICCD"):
         bit = int(mujoco.mjtDisableBit.mjDSBL_MULTICCD)
@@ -571,7 +582,7 @@ def measure_rtf(seconds: float = 2.0, tilt_deg: float = 0.0) -> dict:
     import time
 
     spec = mujoco.MjSpec()
-    apply_solver_settings(spec)
+    apply_solver_settings(spec, task="bearing")
     spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
     info = build_board(spec, "bearing", np.random.default_rng(0), perturb=False)
     model = spec.compile()

@@ -13,14 +13,14 @@ solver:
   impratio: 10
   multiccd: true               # several contacts per convex pair (flat faces on boxes)
   ccd_tolerance: 1.0e-6        # the convex collider's (GJK/EPA) stopping tolerance, m: MuJoCo's
-                               # default, for the pulley and the nut
-  ccd_tolerance_by_task:       # finer where the default fails (docs/bench-tests.md "Phantom
-    bearing: 1.0e-8            # contacts and rattle"): at 1e-6 a flange lying flat on the plate
-                               # can get a phantom contact millimetres deep on a plate box's side
-                               # face (23 of 3000 flat seated poses; none at 1e-7 or finer), which
-                               # kicks the bearing sideways. Not for the pulley: at 1e-7 and finer
-                               # its released cocked jam unwinds (bench test) unless noslip runs
-                               # ~30 iterations, whose cost is not measured yet
+                               # default. A known defect at it (docs/bench-tests.md "Phantom
+                               # contacts and rattle"): a flange lying flat on the plate can get a
+                               # phantom contact millimetres deep on a plate box's side face, which
+                               # kicks the bearing sideways; none at 1e-7 or finer. Kept, because
+                               # at 1e-7 and finer two jams the hand calculations say must hold
+                               # unwind (the released cocked pulley, unless noslip runs ~30
+                               # iterations; the bearing dropped 3 deg tilted, even then)
+  ccd_tolerance_by_task: {}    # per task (bearing, pulley, nut, all), overriding the above
   noslip_iterations: 3         # without it MuJoCo's soft friction lets a wedged bearing creep
                                # into the hole within ~10 s of release (tried: 2 deg wedge,
                                # seated after 10 s with 0, stayed jammed with 3 and with 10);

@@ -1,15 +1,18 @@
 """Bench test of the convex collider on the bearing's fits (docs/bench-tests.md "Phantom
-contacts"): a part lying flat or standing inside its clearance must get only the contacts
-its geometry has.
+contacts and rattle"): a bearing lying flat on its flange must get only the contacts its
+geometry has.
 
 MuJoCo's convex collider (GJK/EPA with multi-point contacts) stops at ``ccd_tolerance``
 (default 1e-6 m). This board's contact depths at rest are 1-10 um and its radial clearances
 10-60 um, so at the default the collider can pick the wrong face of a box: a flange lying
 flat on the plate got a contact 4.2 mm deep on the side face of a plate box (trial seed 770001,
 t = 14.864 s, while the fingers opened over a seated bearing), which kicked the bearing 0.8 mm
-sideways in 2 ms. board.yaml's ``solver.ccd_tolerance_by_task`` sets the bearing's scene finer; the pulley's and
-the nut's stay at MuJoCo's default, because below it the released cocked pulley's jam unwinds
-(test_bench_jams) unless noslip runs ~30 iterations. Board-only scenes (no arm, no hand).
+sideways in 2 ms. board.yaml keeps MuJoCo's default for every scene, because at 1e-7 and finer two jams that the
+hand calculations say must hold unwind: the released cocked pulley (test_bench_jams) unless
+noslip runs ~30 iterations, and the bearing dropped 3 deg tilted into the hole (test_outcome)
+even then. So the phantom test is a strict xfail: it documents the defect and fails (XPASS)
+once the setting changes. ``solver.ccd_tolerance_by_task`` can set one scene finer.
+Board-only scenes (no arm, no hand).
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from hal.types import rpy_to_matrix
 
@@ -45,8 +49,8 @@ def _rested_bearing() -> tuple[Bench, np.ndarray]:
 
 
 def _flat_seated_poses(s: Bench, rest: np.ndarray, n: int) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Seated as at rest, moved within the clearance, any yaw, level to 0.002 deg, 0-2 um into
-    the plate (the pose of a bearing the fingers have just let go of)."""
+    """Seated as at rest, moved within the clearance, any yaw, level to 0.002 deg, from 2 um
+    lower to 0.5 um higher than at rest (the pose of a bearing the fingers have just let go of)."""
     rng = np.random.default_rng(0)
     hole = s.info.truth["hole"].position
     poses = []
@@ -67,17 +71,61 @@ def _deepest(s: Bench, poses, tolerance: float) -> np.ndarray:
     return np.array(deepest)
 
 
-def test_flat_seated_bearing_gets_no_phantom_contact():
-    """1500 flat seated poses: at the bearing scene's tolerance no contact deeper than 0.1 mm and
-    the real ones a few um; at MuJoCo's default (1e-6; MuJoCo 4.0, pyproject pins the minor
-    version) some of the same poses get one millimetres deep: the defect the setting removes."""
+def test_a_finer_collider_tolerance_removes_the_phantoms():
+    """1500 flat seated poses: at MuJoCo's default 1e-6 (MuJoCo 4.0; pyproject pins the minor
+    version) some get a contact millimetres deep; at 1e-7 none, and the real ones are a few um."""
     s, rest = _rested_bearing()
-    tol = CFG["solver"]["ccd_tolerance_by_task"]["bearing"]
-    assert s.m.opt.ccd_tolerance == tol < MUJOCO_DEFAULT_CCD_TOLERANCE
     poses = _flat_seated_poses(s, rest, 1500)
-    at_board = _deepest(s, poses, tol)
-    assert (at_board < -PHANTOM_M).sum() == 0, f"phantom contacts as deep as {at_board.min() * 1e3:.2f} mm"
-    assert at_board.min() > -2e-5
     at_default = _deepest(s, poses, MUJOCO_DEFAULT_CCD_TOLERANCE)
-    assert (at_default < -PHANTOM_M).sum() >= 1, "no phantom at MuJoCo's default: is the setting still needed?"
+    assert (at_default < -PHANTOM_M).sum() >= 1, "no phantom at MuJoCo's default: is the xfail below still true?"
     assert at_default.min() < -1e-3
+    finer = _deepest(s, poses, 1e-7)
+    assert (finer < -PHANTOM_M).sum() == 0, f"phantom contacts as deep as {finer.min() * 1e3:.2f} mm at 1e-7"
+    assert finer.min() > -2e-5
+
+
+@pytest.mark.xfail(strict=True, reason="board.yaml keeps MuJoCo's ccd_tolerance 1e-6: a finer one unwinds "
+                                       "two jams (module docstring)")
+def test_flat_seated_bearing_gets_no_phantom_contact():
+    s, rest = _rested_bearing()
+    tol = float(CFG["solver"]["ccd_tolerance_by_task"].get("bearing", CFG["solver"]["ccd_tolerance"]))
+    assert s.m.opt.ccd_tolerance == tol
+    at_board = _deepest(s, _flat_seated_poses(s, rest, 1500), tol)
+    assert (at_board < -PHANTOM_M).sum() == 0, f"phantom contacts as deep as {at_board.min() * 1e3:.2f} mm"
+
+
+def test_the_cell_scenes_collide_at_their_tasks_tolerance():
+    """The path the trials take (sim/scene.py -> apply_solver_settings(..., task)): the bearing's
+    scene at its finer tolerance, the pulley's and the nut's at the default."""
+    from sim.hal import SimHAL
+
+    by_task = CFG["solver"]["ccd_tolerance_by_task"]
+    for task in ("bearing", "pulley", "nut"):
+        hal = SimHAL(task, seed=0)
+        assert hal.scene.model.opt.ccd_tolerance == float(by_task.get(task, CFG["solver"]["ccd_tolerance"])), task
+        hal.close()
+
+
+def test_a_task_entry_sets_that_scene_only():
+    import mujoco
+
+    from sim.board import apply_solver_settings
+
+    cfg = {**CFG, "solver": {**CFG["solver"], "ccd_tolerance_by_task": {"bearing": 1e-8}}}
+    for task, tol in (("bearing", 1e-8), ("pulley", 1e-6), (None, 1e-6)):
+        spec = mujoco.MjSpec()
+        apply_solver_settings(spec, cfg, task=task)
+        assert spec.option.ccd_tolerance == tol, task
+
+
+def test_a_bad_tolerance_entry_is_refused_with_its_key():
+    import mujoco
+
+    from sim.board import BoardConfigError, apply_solver_settings
+
+    for bad, words in (({"ccd_tolerance_by_task": {"bearnig": 1e-8}}, "unknown task 'bearnig'"),
+                       ({"ccd_tolerance_by_task": {"bearing": "fine"}}, "ccd_tolerance_by_task.bearing must be a number"),
+                       ({"ccd_tolerance": 0.0}, "ccd_tolerance must be > 0")):
+        cfg = {**CFG, "solver": {**CFG["solver"], **bad}}
+        with pytest.raises(BoardConfigError, match=words.replace(".", r"\.")):
+            apply_solver_settings(mujoco.MjSpec(), cfg, task="bearing")

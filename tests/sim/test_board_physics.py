@@ -63,7 +63,7 @@ class Scene:
     def __init__(self, task: str, *, hand: bool = False, seed: int = 0, perturb: bool = False,
                  grip_n: float = 20.0, **options):
         spec = mujoco.MjSpec()
-        apply_solver_settings(spec)
+        apply_solver_settings(spec, task=task)
         spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
         if hand:
             _add_hand(spec, grip_n)

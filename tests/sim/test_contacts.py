@@ -20,7 +20,7 @@ from sim.contacts import PairGate, geom_bounds
 
 def _board(task: str, gate: bool):
     spec = mujoco.MjSpec()
-    apply_solver_settings(spec)
+    apply_solver_settings(spec, task=task)
     spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
     info = build_board(spec, task, np.random.default_rng(0), perturb=False,
                        config={"contacts": {"gate_pairs": gate}})

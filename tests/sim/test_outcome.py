@@ -100,7 +100,7 @@ def test_every_label_is_documented():
 class Board:
     def __init__(self, task: str):
         spec = mujoco.MjSpec()
-        apply_solver_settings(spec)
+        apply_solver_settings(spec, task=task)
         spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
         self.info = build_board(spec, task, np.random.default_rng(5))
         self.m = spec.compile()
