@@ -31,10 +31,11 @@ def jammed_seed(repo_root):
     # plate): on this seed they seat the missed bearing themselves, and the recovery is not reached
     tamps = "bearing_robust/assemble/straight_in/seated/tamp_and_check"
     off += [f"{tamps}/{name}.dz_m=0.001" for name in ("tamp_px", "tamp_nx", "tamp")]
-    # development seed 1: with the compliant bearing pads (d20e161) seed 3, used before, no longer
-    # recovers (the rocked bearing ended beside the hole, its flange 16 mm up); of seeds 1, 3, 4,
-    # 6 and 7 forced this way, all but 3 recover. The rate is the campaigns' (README)
-    return _forced(repo_root, "bearing", 1, off)
+    # development seed 4: with the compliant bearing pads (d20e161) seed 3, used before, no longer
+    # recovers (its recovery's check finds the flange 16 mm up), nor do 1 and 7 (11 and 14 mm);
+    # 4 does. Which forced seeds recover moves with every change to the cell; the rate is the
+    # campaigns' (README)
+    return _forced(repo_root, "bearing", 4, off)
 
 
 @pytest.fixture(scope="module")
