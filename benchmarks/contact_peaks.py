@@ -24,10 +24,6 @@ sys.path.insert(0, str(ROOT))
 
 from bt_assembly.trial import run_trial  # noqa: E402
 
-CONTACT_ROWS = (int(mujoco.mjtConstraint.mjCNSTR_CONTACT_ELLIPTIC), int(mujoco.mjtConstraint.mjCNSTR_CONTACT_PYRAMIDAL),
-                int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS))
-
-
 class Peak:
     """Observer: the largest contact normal force seen at any period, where and when."""
 
@@ -38,8 +34,6 @@ class Peak:
     def observe(self, ex) -> None:
         scene = getattr(ex.hal, "inner", ex.hal).scene
         m, d = scene.model, scene.data
-        if d.ncon == 0:
-            return
         for i in range(d.ncon):
             mujoco.mj_contactForce(m, d, i, self._f6)
             if self._f6[0] > self.force:

@@ -265,3 +265,11 @@ def test_contact_peaks_reports_the_largest_contact_force_and_where():
     assert pressed.force > 3.0 * rest.force and "bearing" in pressed.where, (pressed.force, pressed.where)
     assert int(pressed.where.split(", ")[1].split()[0]) > 250, pressed.where   # "301 um deep"
     hal.close()
+
+
+def test_contact_peaks_runs_a_whole_trial(capsys):
+    bench = _load("contact_peaks.py")
+    tree = BENCH.parent / "trees" / "robust" / "bearing.yaml"
+    assert bench["main"]([str(tree), "--seed", "770000", "--n", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "seed 770000: success, assembled; peak contact force" in out and "of 1 trials peaked above 200 N" in out, out

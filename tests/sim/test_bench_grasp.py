@@ -218,6 +218,7 @@ def test_compliant_bearing_pad_sinks_in_by_the_hertz_approach():
     contacts = _pad_contacts(hal, "bearing")
     deepest = max(c[3] for c in contacts)
     approach = _hertz_bearing(hal).approach_m
+    assert hertz.BEARING_FLANGE_R_M == hal.scene.board_info.config["parts"]["bearing"]["flange_diameter_m"] / 2.0
     assert approach == pytest.approx(4.3e-4, rel=0.02)
     assert 0.65 * approach < deepest < 1.3 * approach, (deepest, approach, contacts)
 
