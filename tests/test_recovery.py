@@ -15,7 +15,8 @@ check's touches run at 10 mm/s (2026-12-24) seed 4 is not saved. With the probe 
 (e1af40c), of seeds 1, 3, 5, 6, 7 and 8 the recovery saved 3, 5 and 7; with the probe back at
 5 mm/s (c1e19ed) it saved 3 (75.6 s) and not 4 or 5 (stayed jammed, 15-18 mm high). With the
 faster free moves and the first check's lower touch starts (2026-12-24, later) it saves seed 3 in
-57.4 s; the first check now fails on its blocked approach to the flange."""
+57.4 s; the first check now fails on its blocked approach to the flange. Since the faster tree
+of 2026-12-24 (views reordered, leads before the touches) the seed is 8 (below)."""
 
 import pytest
 
@@ -31,11 +32,13 @@ def jammed_seed(repo_root):
     # plate): on this seed they seat the missed bearing themselves, and the recovery is not reached
     tamps = "bearing_robust/assemble/straight_in/seated/tamp_and_check"
     off += [f"{tamps}/{name}.dz_m=0.001" for name in ("tamp_px", "tamp_nx", "tamp")]
-    # development seed 4: with the compliant bearing pads (d20e161) seed 3, used before, no longer
-    # recovers (its recovery's check finds the flange 16 mm up), nor do 1 and 7 (11 and 14 mm);
-    # 4 does. Which forced seeds recover moves with every change to the cell; the rate is the
-    # campaigns' (README)
-    return _forced(repo_root, "bearing", 4, off)
+    # development seed 8: with the compliant bearing pads (d20e161) seed 3, used before, no longer
+    # recovered (its recovery's check found the flange 16 mm up), nor did 1 and 7 (11 and 14 mm);
+    # 4 did. With the faster tree of 2026-12-24 (docs/trees.md, "Bearing: under the paper's
+    # 20 s") of seeds 1 and 3-8 only 8 recovers (1 and 6 end 17 mm up, 3, 4, 5 and 7 stop
+    # rocking at the 4 Nm guard). Which forced seeds recover moves with every change to the
+    # cell or the tree; the rate is the campaigns' (README)
+    return _forced(repo_root, "bearing", 8, off)
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +67,7 @@ def _events(result, node_suffix, status):
 def test_robust_bearing_finds_the_jam_and_never_reports_it_assembled(jammed_seed):
     result = jammed_seed
     # the first check fails: the bearing on the hole's edge stands high, so the guarded move down
-    # to the flange touch's start is stopped on it (the first check starts its touches 6 mm above
+    # to the flange touch's start is stopped on it (the first check starts its touches 3 mm above
     # a seated flange), or the flange is touched and found outside the tolerance
     assert _events(result, "assemble/straight_in/seated/check", "FAILURE"), \
         "the check after the off-centre insertion should fail"

@@ -47,9 +47,8 @@ root:
     children:
       - MoveAbs: {name: start, pose: "{x_safe}"}
       - OpenGripper: {name: open, speed_mps: 0.15}
-      - MoveAbs: {name: to_bearing_view, pose: "{bearing_view}"}
-      - CircleLocator: {name: locate_bearing, diameter_m: 0.050, distance_m: "{bearing_view_distance_m}",
-                        pose: "{bearing_pose}"}
+      # the hole first, then the bearing: the probe needs only the hole, and the bearing's view
+      # lies on the way from the hole to the bearing (one traverse of the cell fewer)
       - MoveAbs: {name: to_hole_view, pose: "{hole_view}"}
       - CircleLocator: {name: locate_hole, diameter_m: 0.0362, distance_m: "{hole_view_distance_m}",
                         pose: "{hole_pose}"}
@@ -70,8 +69,10 @@ root:
       - fallback:
           name: find_hole
           children:
-            - probe_hole_x: {name: probe_hole, hole_pose: "{hole_pose}", probe_speed_mps: 0.01, finger_speed_mps: 0.15,
-                            move_speed_mps: 0.25, out_speed_mps: 0.25, above_m: 0.022, settle_s: 0.15}
+            - probe_hole_x: {name: probe_hole, hole_pose: "{hole_pose}", probe_speed_mps: 0.02, finger_speed_mps: 0.15,
+                            move_speed_mps: 0.25, out_speed_mps: 0.25, above_m: 0.022, settle_s: 0.15,
+                            down_speed_mps: 0.05, deeper_speed_mps: 0.05, off_speed_mps: 0.05, out_accel_mps2: 1.2,
+                            across_lead_m: 0.0055}
             - timeout:
                 name: relocate_hole
                 duration_s: 40.0
@@ -84,8 +85,18 @@ root:
                       - MoveAbs: {name: back_to_hole_view, pose: "{hole_view}"}
                       - CircleLocator: {name: locate_hole_again, diameter_m: 0.0362, distance_m: "{hole_view_distance_m}",
                                         pose: "{hole_pose}"}
-                      - probe_hole_x: {name: probe_again, hole_pose: "{hole_pose}", probe_speed_mps: 0.01,
-                                      finger_speed_mps: 0.15, move_speed_mps: 0.25, out_speed_mps: 0.25, above_m: 0.022, settle_s: 0.15}
+                      - probe_hole_x: {name: probe_again, hole_pose: "{hole_pose}", probe_speed_mps: 0.02,
+                                      finger_speed_mps: 0.15, move_speed_mps: 0.25, out_speed_mps: 0.25, above_m: 0.022, settle_s: 0.15,
+                                      down_speed_mps: 0.05, deeper_speed_mps: 0.05, off_speed_mps: 0.05, out_accel_mps2: 1.2,
+                                      across_lead_m: 0.0055}
+      # the fingers opened fully (as they were for every look before) while the arm moves
+      - parallel:
+          name: to_bearing_view
+          children:
+            - OpenGripper: {name: view_fingers, speed_mps: 0.15}
+            - MoveAbs: {name: bearing_view, pose: "{bearing_view}"}
+      - CircleLocator: {name: locate_bearing, diameter_m: 0.050, distance_m: "{bearing_view_distance_m}",
+                        pose: "{bearing_pose}"}
       # the TCP 6 mm above the flange's top (pick_depth_m -0.006; the paper's listing leaves
       # z_pick open, this tree had 0): the finger tips, 12 mm below the TCP, are then level with
       # the flange's lower face, not 6 mm below it, so nothing but the bearing stops the
@@ -100,7 +111,7 @@ root:
             - SetGripperOpen: {name: pick_fingers, width_m: 0.070, speed_mps: 0.15}
             - MoveAbs: {name: over_bearing, pose: "{bearing_pose}", offset_z_m: 0.05}
       - Pickpart: {name: pick, pose: "{bearing_pose}", diameter_m: 0.050, pick_depth_m: -0.006, speed_mps: 0.25,
-                   descend_speed_mps: 0.1, accel_mps2: 1.2}
+                   descend_speed_mps: 0.25, accel_mps2: 1.2}
       - fallback:
           name: assemble
           children:
@@ -158,7 +169,8 @@ root:
                           offset_m: [0, 0, 0.03]
                           dz_m: 0.03
                           guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                      - check_bearing_seat: {name: check_again, hole_pose: "{/hole_probed}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15}
+                      - check_bearing_seat: {name: check_again, hole_pose: "{/hole_probed}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
+                                             plate_lead_m: 0.009, flange_lead_m: 0.014}
             # the recovery failed too: let go before failing (a blocked regrasp left the fingers
             # closed on a tipped bearing, seed 660030 at c5876c2); the failure reported is the
             # recovery's, not this cleanup's (docs/verification.md, "The nut's torque audit")

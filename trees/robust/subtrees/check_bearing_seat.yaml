@@ -1,7 +1,8 @@
 # Is the bearing seated? Finger tips (10 mm apart) touch the plate beside the hole, then the
 # flange top on either side of the bore; the TCP heights at the contacts, from the arm, give
-# the flange's height above the plate at two points 24 mm apart. Needs the fingers set to
-# 10 mm (SetGripperOpen) and the hole located ({hole_pose}). Writes {/plate_touch},
+# the flange's height above the plate at two points 24 mm apart. Needs the hole located
+# ({hole_pose}) and the finger tips clear above the parts (after a release, a retract): it sets
+# the fingers to finger_sep_m itself, while the arm moves over the plate. Writes {/plate_touch},
 # {/flange_touch_a}, {/flange_touch_b}.
 subtree: check_bearing_seat
 ports:
@@ -19,6 +20,14 @@ ports:
                              # lift (docs/trees.md, "Bearing: faster where nothing touches")
   plate_touch_from_m: 0.024  # the plate touch starts with the TCP this high above the plate top (the tips
                              # 12 mm below the TCP: 12 mm of touch travel)
+  finger_sep_m: 0.010        # the finger tips this far apart for the touches
+  finger_speed_mps: 0.05     # empty fingers (the 2F-85's range is 0.02-0.15 m/s)
+  plate_lead_m: 0.0          # the first this much of the plate touch at lead_speed_mps (guarded alike; a
+                             # contact in the lead sends the tips lead_back_m up, and the slow touch
+                             # finds it from there): the touch's start can stay high and the touch be quick
+  flange_lead_m: 0.0         # the same for each flange touch
+  lead_speed_mps: 0.05
+  lead_back_m: 0.003
   flange_touch_from_m: 0.036 # the flange touches start with the TCP this high above the plate top (the tips
                              # 18 mm above a seated flange's top); the guarded move down to it stops on a
                              # flange that stands higher
@@ -26,12 +35,26 @@ root:
   sequence:
     name: check
     children:
-      # the plate, 40 mm from the hole's axis along lab +Y (clear of the 50 mm flange)
-      # from high above, so the tips never sweep over a part that stands high (a jammed flange)
-      - MoveAbs: {name: over_plate, pose: "{hole_pose}", offset_m: [0, 0.040, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
+      # the plate, 40 mm from the hole's axis along lab +Y (clear of the 50 mm flange),
+      # from high above, so the tips never sweep over a part that stands high (a jammed flange);
+      # the fingers set while the arm moves
+      - parallel:
+          name: to_plate
+          children:
+            - SetGripperOpen: {name: fingers, width_m: "{finger_sep_m}", speed_mps: "{finger_speed_mps}"}
+            - MoveAbs: {name: over_plate, pose: "{hole_pose}", offset_m: [0, 0.040, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
       - MoveAbs: {name: above_plate, pose: "{hole_pose}", offset_m: [0, 0.040, 0], offset_z_m: "{plate_touch_from_m}",
                  speed_mps: "{move_speed_mps}"}
       - BiasWrench: {name: bias_plate, settle_s: "{settle_s}"}
+      - fallback:
+          name: lead_plate
+          children:
+            - until:
+                name: lead_plate_free
+                on_trip: failure
+                guard: {WrenchThreshold: {name: early_plate, axis: fz, trip_when: below, limit: -2.0}}
+                do: {MoveRel: {name: lead_plate_move, axis: -z, distance_m: "{plate_lead_m}", speed_mps: "{lead_speed_mps}"}}
+            - MoveRel: {name: lead_plate_back, axis: z, distance_m: "{lead_back_m}", speed_mps: "{lead_speed_mps}"}
       - until:
           name: touch_plate
           on_complete: failure
@@ -39,27 +62,12 @@ root:
           do: {MoveRel: {name: down, delta_m: [0, 0, -0.025], speed_mps: "{touch_speed_mps}"}}
       - MeasureTcp: {name: at_plate, pose: "{/plate_touch}"}
       - MoveAbs: {name: up_plate, pose: "{hole_pose}", offset_m: [0, 0.040, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
-      # the flange top, 12 mm to either side of the axis along lab Y. Over it high (the tips
-      # 48 mm above the plate), then down to the touch's start in a guarded move: a bearing
-      # tipped 20 deg in the hole lifts its flange's high side above where the touch starts,
-      # and an unguarded sideways move into it ended in the safety layer's 6 Nm stop
-      # (development seeds 650025 and 650036); guarded, the check fails instead, and the
-      # tree recovers or reports not assembled
-      - MoveAbs: {name: over_flange_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
-      - until:
-          name: to_flange_a
-          on_trip: failure
-          guard: {MaxForce: {name: blocked_a, limit_n: 10.0}}
-          do: {MoveAbs: {name: above_flange_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0], offset_z_m: "{flange_touch_from_m}",
-                          speed_mps: 0.05}}
-      - BiasWrench: {name: bias_a, settle_s: "{settle_s}"}
-      - until:
-          name: touch_flange_a
-          on_complete: failure
-          guard: {WrenchThreshold: {name: flange_contact_a, axis: fz, trip_when: below, limit: -2.0}}   # the bearing's F_touch (trees/bearing.yaml)
-          do: {MoveRel: {name: down, delta_m: [0, 0, -0.03], speed_mps: "{touch_speed_mps}"}}
-      - MeasureTcp: {name: at_flange_a, pose: "{/flange_touch_a}"}
-      - MoveAbs: {name: up_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
+      # the flange top, 12 mm to either side of the axis along lab Y (b, on the plate's side,
+      # first). Over it high (the tips 33 mm above the plate at over_m 0.045), then down to the
+      # touch's start in a guarded move: a bearing tipped 20 deg in the hole lifts its flange's
+      # high side above where the touch starts, and an unguarded sideways move into it ended in
+      # the safety layer's 6 Nm stop (development seeds 650025 and 650036); guarded, the check
+      # fails instead, and the tree recovers or reports not assembled
       - MoveAbs: {name: over_flange_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
       - until:
           name: to_flange_b
@@ -68,6 +76,15 @@ root:
           do: {MoveAbs: {name: above_flange_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0], offset_z_m: "{flange_touch_from_m}",
                           speed_mps: 0.05}}
       - BiasWrench: {name: bias_b, settle_s: "{settle_s}"}
+      - fallback:
+          name: lead_b
+          children:
+            - until:
+                name: lead_b_free
+                on_trip: failure
+                guard: {WrenchThreshold: {name: early_b, axis: fz, trip_when: below, limit: -2.0}}
+                do: {MoveRel: {name: lead_b_move, axis: -z, distance_m: "{flange_lead_m}", speed_mps: "{lead_speed_mps}"}}
+            - MoveRel: {name: lead_b_back, axis: z, distance_m: "{lead_back_m}", speed_mps: "{lead_speed_mps}"}
       - until:
           name: touch_flange_b
           on_complete: failure
@@ -75,6 +92,30 @@ root:
           do: {MoveRel: {name: down, delta_m: [0, 0, -0.03], speed_mps: "{touch_speed_mps}"}}
       - MeasureTcp: {name: at_flange_b, pose: "{/flange_touch_b}"}
       - MoveAbs: {name: up_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
+      - MoveAbs: {name: over_flange_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
+      - until:
+          name: to_flange_a
+          on_trip: failure
+          guard: {MaxForce: {name: blocked_a, limit_n: 10.0}}
+          do: {MoveAbs: {name: above_flange_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0], offset_z_m: "{flange_touch_from_m}",
+                          speed_mps: 0.05}}
+      - BiasWrench: {name: bias_a, settle_s: "{settle_s}"}
+      - fallback:
+          name: lead_a
+          children:
+            - until:
+                name: lead_a_free
+                on_trip: failure
+                guard: {WrenchThreshold: {name: early_a, axis: fz, trip_when: below, limit: -2.0}}
+                do: {MoveRel: {name: lead_a_move, axis: -z, distance_m: "{flange_lead_m}", speed_mps: "{lead_speed_mps}"}}
+            - MoveRel: {name: lead_a_back, axis: z, distance_m: "{lead_back_m}", speed_mps: "{lead_speed_mps}"}
+      - until:
+          name: touch_flange_a
+          on_complete: failure
+          guard: {WrenchThreshold: {name: flange_contact_a, axis: fz, trip_when: below, limit: -2.0}}   # the bearing's F_touch (trees/bearing.yaml)
+          do: {MoveRel: {name: down, delta_m: [0, 0, -0.03], speed_mps: "{touch_speed_mps}"}}
+      - MeasureTcp: {name: at_flange_a, pose: "{/flange_touch_a}"}
+      - MoveAbs: {name: up_a, pose: "{hole_pose}", offset_m: [0, -0.012, 0], offset_z_m: "{over_m}", speed_mps: "{move_speed_mps}"}
       - HeightAbove: {name: seated_a, pose: "{/flange_touch_a}", reference: "{/plate_touch}",
                       expected_m: "{flange_thickness_m}", tolerance_m: "{seat_tolerance_m}"}
       - HeightAbove: {name: seated_b, pose: "{/flange_touch_b}", reference: "{/plate_touch}",

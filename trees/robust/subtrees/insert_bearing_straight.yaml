@@ -14,10 +14,18 @@ root:
     children:
       - MoveAbs: {name: above, pose: "{hole_pose}", offset_z_m: 0.03}
       - BiasWrench: {name: bias, settle_s: 0.15}
+      # down 6 mm at 50 mm/s, to 24 mm above the hole's top: the bearing's first contact, on the hole's
+      # edge, comes with the TCP 20.1-21.3 mm above it (40 development trials, docs/trees.md,
+      # "Bearing: faster where nothing touches"); a contact sooner ends this move, and the touch
+      # at 10 mm/s goes on from where it stopped
+      - until:
+          name: approach
+          guard: {MaxDownForce: {name: early_contact, force_n: 2.0}}
+          do: {MoveRel: {name: near, axis: -z, distance_m: 0.006, speed_mps: 0.05}}
       - until:
           name: touch
           guard: {MaxDownForce: {name: contact, force_n: 2.0}}
-          do: {MoveRel: {name: down, axis: -z, distance_m: 0.04, speed_mps: 0.01}}
+          do: {MoveRel: {name: down, axis: -z, distance_m: 0.03, speed_mps: 0.01}}
       - BiasWrench: {name: bias_push, settle_s: 0.15}
       - until:
           name: push
@@ -25,7 +33,6 @@ root:
           do: {MoveRel: {name: down, axis: -z, distance_m: 0.02, speed_mps: 0.01}}
       - SetGripperOpen: {name: release, width_m: 0.060}
       - MoveRel: {name: retract, delta_m: [0, 0, 0.04], speed_mps: 0.25, accel_mps2: 1.2}
-      - SetGripperOpen: {name: finger_sep, width_m: 0.010, speed_mps: 0.15}
       # check first; tamp only a bearing the check did not find seated, and check
       # again. Held to 0.7 mm above its seat and released there, the bearing is
       # seated by the push in most trials (all 96 assembled bearings of 100 at
@@ -33,13 +40,13 @@ root:
       - fallback:
           name: seated
           children:
-            # the touches start 5 mm above the plate and 6 mm above a seated flange:
+            # the touches start 3 mm above the plate and above a seated flange:
             # a flange standing higher stops the guarded move down to the touch's
             # start, and the check fails; the later checks start at the subtree's
             # heights, so a jam's flange is touched and its height is known to the
             # recovery's regrasp
             - check_bearing_seat: {name: check, hole_pose: "{hole_pose}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
-                        plate_touch_from_m: 0.017, flange_touch_from_m: 0.024}
+                        finger_speed_mps: 0.15, plate_touch_from_m: 0.015, flange_touch_from_m: 0.021}
             - sequence:
                 name: tamp_and_check
                 children:
@@ -74,4 +81,4 @@ root:
                       settle_s: 0.15
                       guard: {MaxForce: {name: touch, limit_n: 30.0}}
                   - check_bearing_seat: {name: check_tamped, hole_pose: "{hole_pose}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
-                                       plate_touch_from_m: 0.017}
+                                       finger_speed_mps: 0.15, plate_touch_from_m: 0.015, flange_lead_m: 0.014}

@@ -30,6 +30,15 @@ ports:
   move_speed_mps: 0.1        # the move over the hole (free space)
   above_m: 0.03              # the TCP this high over the located hole on the move over it (the tips 12 mm lower)
   out_speed_mps: 0.05        # the move up out of the hole
+  out_accel_mps2: 0.5
+  down_speed_mps: 0.02       # the guarded moves down into the hole (free space unless the hole is not there)
+  deeper_speed_mps: 0.01
+  off_speed_mps: 0.01        # the 2 mm moves back off a wall
+  lead_m: 0.0                # before the slow touch of the first wall, this much of the way at lead_speed_mps
+                             # (guarded alike); a wall met in the lead sends the fingers back to where it
+                             # began and the slow touch finds it from there. reach_m counts from the lead's end
+  across_lead_m: 0.0         # the same before the second wall; across_max_m counts from its end
+  lead_speed_mps: 0.05
   probed_pose: {type: Pose, default: "{/hole_probed}", doc: "the blackboard entry the centre is written to (the nut tree names /stud_probed)"}
 root:
   sequence:
@@ -44,28 +53,46 @@ root:
           name: into_hole
           on_trip: failure
           guard: {MaxForce: {name: blocked, limit_n: 5.0}}
-          do: {MoveAbs: {name: down, pose: "{hole_pose}", offset_z_m: "{tips_below_tcp_m}", speed_mps: 0.02}}
+          do: {MoveAbs: {name: down, pose: "{hole_pose}", offset_z_m: "{tips_below_tcp_m}", speed_mps: "{down_speed_mps}"}}
       - until:
           name: deeper
           on_trip: failure
           guard: {MaxForce: {name: blocked_deeper, limit_n: 5.0}}
-          do: {MoveRel: {name: down, axis: -z, distance_m: "{tip_depth_m}", speed_mps: 0.01}}
+          do: {MoveRel: {name: down, axis: -z, distance_m: "{tip_depth_m}", speed_mps: "{deeper_speed_mps}"}}
       - BiasWrench: {name: bias_px, settle_s: "{settle_s}"}
+      - fallback:
+          name: lead_px
+          children:
+            - until:
+                name: lead_px_free
+                on_trip: failure
+                guard: {WrenchThreshold: {name: early_px, axis: fx, trip_when: abs_above, limit: "{wall_n}"}}
+                do: {MoveRel: {name: lead_px_move, axis: x, distance_m: "{lead_m}", speed_mps: "{lead_speed_mps}"}}
+            - MoveRel: {name: lead_px_back, axis: -x, distance_m: "{lead_m}", speed_mps: "{off_speed_mps}"}
       - until:
           name: to_wall_px
           on_complete: failure       # no wall within reach: not in the hole
           guard: {WrenchThreshold: {name: wall_px, axis: fx, trip_when: abs_above, limit: "{wall_n}"}}
           do: {MoveRel: {name: across_px, axis: x, distance_m: "{reach_m}", speed_mps: "{probe_speed_mps}"}}
       - MeasureTcp: {name: at_wall_px, pose: "{/wall_px}"}
-      - MoveRel: {name: off_px, axis: -x, distance_m: 0.002, speed_mps: 0.01}
+      - MoveRel: {name: off_px, axis: -x, distance_m: 0.002, speed_mps: "{off_speed_mps}"}
       - BiasWrench: {name: bias_nx, settle_s: "{settle_s}"}
+      - fallback:
+          name: lead_nx
+          children:
+            - until:
+                name: lead_nx_free
+                on_trip: failure
+                guard: {WrenchThreshold: {name: early_nx, axis: fx, trip_when: abs_above, limit: "{wall_n}"}}
+                do: {MoveRel: {name: lead_nx_move, axis: -x, distance_m: "{across_lead_m}", speed_mps: "{lead_speed_mps}"}}
+            - MoveRel: {name: lead_nx_back, axis: x, distance_m: "{across_lead_m}", speed_mps: "{off_speed_mps}"}
       - until:
           name: to_wall_nx
           on_complete: failure
           guard: {WrenchThreshold: {name: wall_nx, axis: fx, trip_when: abs_above, limit: "{wall_n}"}}
           do: {MoveRel: {name: across_nx, axis: -x, distance_m: "{across_max_m}", speed_mps: "{probe_speed_mps}"}}
       - MeasureTcp: {name: at_wall_nx, pose: "{/wall_nx}"}
-      - MoveRel: {name: off_nx, axis: x, distance_m: 0.002, speed_mps: 0.01}
-      - MoveRel: {name: out, axis: z, distance_m: 0.04, speed_mps: "{out_speed_mps}"}
+      - MoveRel: {name: off_nx, axis: x, distance_m: 0.002, speed_mps: "{off_speed_mps}"}
+      - MoveRel: {name: out, axis: z, distance_m: 0.04, speed_mps: "{out_speed_mps}", accel_mps2: "{out_accel_mps2}"}
       - MidPose: {name: centre, a: "{/wall_px}", b: "{/wall_nx}", max_span_m: "{across_max_m}", pose: "{centre_x}"}
       - ComposePose: {name: probed, xy: "{centre_x}", z: "{hole_pose}", pose: "{probed_pose}"}
