@@ -76,6 +76,15 @@ def line_strip_half_width(r_tip_m: float, length_m: float, e_star_pa: float, for
     return math.sqrt(4.0 * force_n * r_tip_m / (math.pi * length_m * e_star_pa))
 
 
+def line_contact_approach_m(r_tip_m: float, length_m: float, e_star_pa: float, force_n: float) -> float:
+    """Approach of a compliant cylinder (the pad's rounded tip, radius ``r_tip_m``) pressed on a rigid
+    flat along ``length_m``: (P / (pi E*)) (2 ln(4 R / b) - 1) with P the load per length and b the
+    strip's half-width (Johnson, Contact Mechanics, sec. 5.6, the compression of a cylinder; the
+    other body, the steel nut, taken rigid)."""
+    b = line_strip_half_width(r_tip_m, length_m, e_star_pa, force_n)
+    return force_n / (length_m * math.pi * e_star_pa) * (2.0 * math.log(4.0 * r_tip_m / b) - 1.0)
+
+
 # the cell's numbers (docs/bench-tests.md "Grasp"): polyurethane pad, E* ~ 40 MPa (~90A);
 # the trees' 40 N grip; the pulley rim R 16 mm; the nut's flat 19 / sqrt(3) mm wide; the
 # bearing's flange rim R 25 mm (held on the tip's edge, as the pulley)
@@ -92,7 +101,8 @@ def main(argv: list[str]) -> None:
         print(f"tip R {r * 1e3:g} mm on the pulley rim: ellipse {p.a_m * 1e3:.2f} x {p.b_m * 1e3:.2f} mm, "
               f"approach {p.approach_m * 1e3:.2f} mm, mean lever {p.mean_lever_m * 1e3:.2f} mm, "
               f"torsional/point {p.torsional_m(0.5):.2e} m; nut flat strip b "
-              f"{line_strip_half_width(r, NUT_FLAT_M, PAD_E_STAR_PA, GRIP_N) * 1e3:.2f} mm")
+              f"{line_strip_half_width(r, NUT_FLAT_M, PAD_E_STAR_PA, GRIP_N) * 1e3:.2f} mm, approach "
+              f"{line_contact_approach_m(r, NUT_FLAT_M, PAD_E_STAR_PA, GRIP_N) * 1e3:.3f} mm")
         q = crossed_cylinders(r, BEARING_FLANGE_R_M, PAD_E_STAR_PA, GRIP_N)
         print(f"tip R {r * 1e3:g} mm on the bearing's flange rim: ellipse {q.a_m * 1e3:.2f} x "
               f"{q.b_m * 1e3:.2f} mm, approach {q.approach_m * 1e3:.2f} mm, mean lever "

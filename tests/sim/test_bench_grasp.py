@@ -23,65 +23,26 @@ and the nut's flats on two lines across them. Hand calculations:
 The bearing is held on its flange's rim by the tips' edges, as the pulley (tip R 2 mm on the
 rim R 25 mm: an ellipse 4.0 x 0.77 mm, approach 0.43 mm): the same slip and tilt tests, its
 pad's sink against the Hertz approach, and a push along the pad normal that must not make it
-rattle between the pads.
+rattle between the pads. The nut's line across its flat has its own approach (0.134 mm), and
+the same push must not make it jump in the fingers.
 """
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
 
-from hal.types import MotionStatus, Pose
-from sim import hertz
-from sim.hal import SimHAL
+from sim import grasp_bench, hertz
 
-GRIP_N = 40.0            # the trees' Pickpart force_n (the paper's gripper force is not published)
-# width, height of the part's located top above its origin, pick_depth_m (the trees' Pickparts)
-PICK = {"pulley": (0.032, 0.010, -0.003), "nut": (0.019, 0.010, -0.003), "bearing": (0.050, 0.006, -0.006)}
-
-
-def _run(hal, device, n=20000):
-    k = 0
-    while device.motion_status() == MotionStatus.MOVING:
-        assert k < n
-        hal.step()
-        k += 1
-
-
-def _grasp(task: str):
-    width, height, depth = PICK[task]
-    hal = SimHAL(task, seed=0)
-    top = hal.truth()[task].position
-    rot = hal.arm.tcp_pose().rotation
-    hal.gripper.move_to(width + 0.02, 0.05, 20.0)
-    _run(hal, hal.gripper)
-    above = np.array([top[0], top[1], top[2] + height + 0.05])
-    grasp = np.array([top[0], top[1], top[2] + height - depth])
-    hal.arm.move_linear(Pose(above, rot), 0.1, 0.5)
-    _run(hal, hal.arm)
-    hal.arm.move_linear(Pose(grasp, rot), 0.05, 0.5)
-    _run(hal, hal.arm)
-    hal.gripper.move_to(0.0, 0.05, GRIP_N)
-    _run(hal, hal.gripper)
-    hal.arm.move_linear(Pose(grasp + [0.0, 0.0, 0.05], rot), 0.05, 0.5)
-    _run(hal, hal.arm)
-    for _ in range(200):
-        hal.step()
-    return hal
+GRIP_N = grasp_bench.GRIP_N
+_grasp = grasp_bench.grasp
+_in_hand = grasp_bench.in_hand
+_pad_contacts = grasp_bench.pad_contacts
 
 
 @pytest.fixture(params=["pulley", "nut", "bearing"])
 def held(request):
     return request.param, _grasp(request.param)
-
-
-def _in_hand(hal, task):
-    m, d = hal.scene.model, hal.scene.data
-    b, h = m.body(task).id, m.body("hand").id
-    rh, rp = d.xmat[h].reshape(3, 3), d.xmat[b].reshape(3, 3)
-    tilt = math.degrees(math.acos(float(np.clip(rh[:, 2] @ -rp[:, 2], -1.0, 1.0))))
-    return rh.T @ (d.xpos[b] - d.xpos[h]), tilt
 
 
 def _ramp(hal, task, axis: int, rate: float, limit: float, moved, sign: float = 1.0) -> float | None:
@@ -125,24 +86,6 @@ def test_held_part_slips_down_at_twice_mu_times_the_grip(held):
     load = _ramp(hal, task, 2, 20.0, 2.0 * expected, lambda dp, dt: dp > 0.0005, sign=-1.0)  # down, 20 N/s
     assert load is not None, "the part never slipped"
     assert load == pytest.approx(expected, rel=0.10), (task, load, expected)
-
-
-def _pad_contacts(hal, task):
-    """(y, z, normal force, penetration) of every pad-part contact, in the hand frame, metres / N."""
-    m, d = hal.scene.model, hal.scene.data
-    b, h = m.body(task).id, m.body("hand").id
-    pads = {m.geom(n).id for n in hal.scene.hand.pads}
-    rh = d.xmat[h].reshape(3, 3)
-    out = []
-    f6 = np.zeros(6)
-    for i in range(d.ncon):
-        c = d.contact[i]
-        g1, g2 = int(c.geom1), int(c.geom2)
-        if {int(m.geom_bodyid[g1]), int(m.geom_bodyid[g2])} & {b} and ({g1, g2} & pads):
-            mujoco.mj_contactForce(m, d, i, f6)
-            p = rh.T @ (c.pos - d.xpos[h])
-            out.append((float(p[1]), float(p[2]), float(f6[0]), float(-c.dist)))
-    return out
 
 
 def _cone_tilt_torque(contacts, mu: float, mu_spin: float) -> float:
@@ -223,23 +166,41 @@ def test_compliant_bearing_pad_sinks_in_by_the_hertz_approach():
     assert 0.65 * approach < deepest < 1.3 * approach, (deepest, approach, contacts)
 
 
-def test_held_bearing_pushed_along_the_pad_normal_does_not_rattle():
-    """A 20 N push on the held bearing along the pad normal for 0.2 s (what a hole wall gives it),
-    then 0.4 s free: statically one pad carries grip + push = 60 N; allow twice that for the
-    transient. With the stiff pad contact the bearing rattled between the pads and the arm's
-    protective stop tripped (wrist 11 Nm)."""
-    hal = _grasp("bearing")
-    m, d = hal.scene.model, hal.scene.data
-    b, h = m.body("bearing").id, m.body("hand").id
-    normal = d.xmat[h].reshape(3, 3)[:, 0]
-    push, worst = 20.0, 0.0
-    f6 = np.zeros(6)
-    for k in range(300):
-        d.xfrc_applied[b, :3] = normal * (push if k < 100 else 0.0)
-        hal.step()               # a protective stop raises HalFault: the test fails
-        for i in range(d.ncon):
-            mujoco.mj_contactForce(m, d, i, f6)
-            worst = max(worst, abs(float(f6[0])))
-    d.xfrc_applied[b] = 0.0
+def test_compliant_nut_pad_sinks_in_by_the_line_contact_approach():
+    """The tip's edge across the nut's flat, a line: (P / pi E*) (2 ln(4 R / b) - 1) = 0.134 mm
+    (sim/hertz.py). The board's stiff contact sank 0.09 mm, and the nut rattled (below)."""
+    hal = _grasp("nut")
+    contacts = _pad_contacts(hal, "nut")
+    deepest = max(c[3] for c in contacts)
+    approach = hertz.line_contact_approach_m(float(hal.cell["gripper"]["tip_radius_m"]), NUT_FLAT_M,
+                                             hertz.PAD_E_STAR_PA, GRIP_N)
+    assert approach == pytest.approx(1.34e-4, rel=0.02)
+    assert 0.65 * approach < deepest < 1.3 * approach, (deepest, approach, contacts)
+
+
+@pytest.mark.parametrize("task", ["bearing", "nut", "pulley"])
+def test_held_part_pushed_along_the_pad_normal_does_not_rattle(task):
+    """A 20 N push on the held part along the pad normal for 0.2 s (what a hole wall or a stud
+    gives it), then 0.4 s free: statically one pad carries grip + push = 60 N; allow twice that
+    for the transient, and the part must stay where the fingers hold it (the pads give 0.1-0.2 mm
+    under the push). With the stiff pad contact the bearing rattled between the pads and the
+    arm's protective stop tripped (wrist 11 Nm); the nut stayed under 120 N but jumped 2.5 mm and
+    tilted 3 deg in the fingers within a few steps, at the push and again at its release."""
+    hal = _grasp(task)
+    push = 20.0
+    worst, moved, tilted = grasp_bench.push_along_pad_normal(hal, task, push)   # a protective stop raises
     assert worst < 2.0 * (GRIP_N + push), f"contact force {worst:.0f} N"
+    assert moved < 5e-4 and tilted < 0.5, f"moved {moved * 1e3:.2f} mm, tilted {tilted:.2f} deg"
     assert _grip_n(hal) == pytest.approx(GRIP_N, rel=0.05)
+
+
+def test_grasp_bench_prints_the_sweep_rows(capsys):
+    """``python -m sim.grasp_bench`` (the sweep tables in docs/bench-tests.md): the board's own
+    row first, then each --solimp setting, with the old stiff nut pad's rattle in its row."""
+    assert grasp_bench.main(["nut", "--solimp", "0.95,0.99,1e-4"]) == 0
+    rows = [r for r in capsys.readouterr().out.splitlines() if r.startswith("| [")]
+    assert len(rows) == 2 and "(the board's)" in rows[0] and rows[1].startswith("| [0.95, 0.99, 0.0001]"), rows
+    moved_mm = float(rows[1].split(",")[-2].split()[0])
+    assert moved_mm > 0.5, rows[1]
+    with pytest.raises(SystemExit):
+        grasp_bench.main(["nut", "--solimp", "0.95,0.99"])

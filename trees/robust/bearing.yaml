@@ -20,10 +20,14 @@
 #   speeds  - free-space moves at 0.25 m/s and 1.2 m/s^2 (ur_rtde moveL's defaults; 0.25 m/s is
 #             the safety layer's cap; the paper's offset moves ran at 0.05), empty fingers at
 #             0.15 m/s (the 2F-85's top speed), set while the arm moves (parallel); guarded
-#             touches at 10 mm/s; 0.15 s of settling before each bias (measured: the reading is
-#             within 0.15 N of its final value by then); the first check's touches start 5-6 mm
-#             above what they expect to meet (docs/trees.md, "Bearing: faster where nothing
-#             touches", and "Bearing: less waiting").
+#             touches at 10 mm/s (the probe's wall touches at 20 mm/s: the stop distance is the
+#             same at both walls and cancels in the midpoint); 0.15 s of settling before each
+#             bias (measured: the reading is within 0.15 N of its final value by then); the first
+#             check's touches start 3 mm above what they expect to meet, and where a touch starts
+#             higher, its first part runs at 50 mm/s, guarded alike (a lead); the hole is
+#             looked at and probed before the bearing is looked at, so the arm crosses the cell
+#             once less (docs/trees.md, "Bearing: faster where nothing touches", "Bearing: less
+#             waiting" and "Bearing: under the paper's 20 s").
 #   verify  - touch the plate beside the hole and the flange top at two points 24 mm apart
 #             with the finger tips (guarded moves, F/T sensor), and compare TCP heights: seated,
 #             the flange top is its thickness (6 mm, sim/data/board.yaml) above the plate, and
@@ -52,10 +56,13 @@ root:
       - MoveAbs: {name: to_hole_view, pose: "{hole_view}"}
       - CircleLocator: {name: locate_hole, diameter_m: 0.0362, distance_m: "{hole_view_distance_m}",
                         pose: "{hole_pose}"}
-      # walls touched at 10 mm/s, the authors' guarded speed: the tree assembled 94/100 with
-      # the probe at 10 mm/s (e1af40c, fresh seeds 750000-750099) and 94/100 at 5 mm/s (c1e19ed,
-      # 760000-760099); empty fingers at the 2F-85's top speed, 0.15 m/s; free moves at 0.25 m/s
-      # (docs/trees.md, "Bearing: faster where nothing touches")
+      # walls touched at 20 mm/s: the tree assembled 94/100 with the probe at 10 mm/s (e1af40c,
+      # fresh seeds 750000-750099) and 94/100 at 5 mm/s (c1e19ed, 760000-760099), and at 20 mm/s
+      # the midpoints of 20 development seeds moved by at most 0.017 mm from 10 mm/s (the
+      # stop distance is the same at both walls); the second wall, 9.4 mm from the first less
+      # the 2 mm back off it, after a 5.5 mm lead at 50 mm/s; the moves down into the hole at
+      # 50 mm/s; empty fingers at the 2F-85's top speed, 0.15 m/s; free moves at 0.25 m/s
+      # (docs/trees.md, "Bearing: faster where nothing touches", "Bearing: under the paper's 20 s")
       # a probe that fails (a finger met the plate on the way down: the hole is more than 7 mm
       # from where the camera put it; or no wall within reach, or walls too far apart) is tried
       # once more after a fresh look from the hole view, within 40 s of HAL time; a second

@@ -17,12 +17,14 @@
 subtree: probe_hole_x
 ports:
   hole_pose: Pose            # the located hole (centre at the plate top)
-  finger_sep_m: 0.010        # fingers this far apart: outer faces 11 mm from the TCP, 7 mm from a 36.2 mm hole's wall
+  finger_sep_m: 0.010        # fingers this far apart: on the simulated cell the two walls of the bearing's hole
+                             # are then met 9.4 mm apart (measured, 60 development trials), 4.7 mm either
+                             # side of the centre
   tip_depth_m: 0.004         # the finger tips this far below the plate top (they sit 12 mm below the TCP)
   tips_below_tcp_m: 0.012    # cell.yaml gripper pad_half_m z: the TCP is between the pad centres
-  reach_m: 0.012             # longest travel to the first wall (7 mm plus the camera's 2.4 mm, plus margin)
+  reach_m: 0.012             # longest travel to the first wall (4.7 mm plus the camera's 2.4 mm, plus margin)
   across_max_m: 0.03         # longest travel on to the other wall, and the most the two touches may lie apart
-                             # (14.2 mm for a 36.2 mm hole and these fingers)
+                             # (9.4 mm less the 2 mm back off the first, for the bearing's hole and these fingers)
   wall_n: 2.0                # a wall when |Fx| exceeds this
   probe_speed_mps: 0.005     # slow: the guard stops within 0.01 mm
   settle_s: 0.3
@@ -37,7 +39,8 @@ ports:
   lead_m: 0.0                # before the slow touch of the first wall, this much of the way at lead_speed_mps
                              # (guarded alike); a wall met in the lead sends the fingers back to where it
                              # began and the slow touch finds it from there. reach_m counts from the lead's end
-  across_lead_m: 0.0         # the same before the second wall; across_max_m counts from its end
+  across_lead_m: 0.0         # the same before the second wall, whose distance the hole's size fixes (the
+                             # camera's error moves both walls alike); across_max_m counts from the lead's end
   lead_speed_mps: 0.05
   probed_pose: {type: Pose, default: "{/hole_probed}", doc: "the blackboard entry the centre is written to (the nut tree names /stud_probed)"}
 root:

@@ -1,0 +1,142 @@
+"""Bench of the grasp: the cell's own hand picks a part out of the tray as Pickpart does, and the
+held part's pad contacts and its response to a push are read (docs/bench-tests.md "Grasp" and
+"Phantom contacts and rattle").
+
+``python -m sim.grasp_bench nut --solimp 0.95,0.99,1e-4 0.97,0.99,3e-4`` prints, for each
+setting of the part's finger pair (board.yaml ``friction.finger_<part>.solimp``, overridden
+through the cell's ``board`` key), how deep the pads sink at the 40 N grip and what a 20 N push
+along the pad normal does to the held part: the sweep tables in docs/bench-tests.md come from
+it. ``tests/sim/test_bench_grasp.py`` asserts the shipped settings with the same functions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from typing import Optional
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from hal.types import MotionStatus, Pose  # noqa: E402
+
+GRIP_N = 40.0            # the trees' Pickpart force_n (the paper's gripper force is not published)
+# width, height of the part's located top above its origin, pick_depth_m (the trees' Pickparts)
+PICK = {"pulley": (0.032, 0.010, -0.003), "nut": (0.019, 0.010, -0.003), "bearing": (0.050, 0.006, -0.006)}
+
+
+def run_until_stopped(hal, device, n: int = 20000) -> None:
+    k = 0
+    while device.motion_status() == MotionStatus.MOVING:
+        assert k < n, "the device never stopped"
+        hal.step()
+        k += 1
+
+
+def grasp(task: str, cell: Optional[dict] = None, seed: int = 0):
+    """A SimHAL of ``task`` with the part picked from the tray and lifted 5 cm, at rest."""
+    from sim.hal import SimHAL
+
+    width, height, depth = PICK[task]
+    hal = SimHAL(task, seed=seed, cell=cell)
+    top = hal.truth()[task].position
+    rot = hal.arm.tcp_pose().rotation
+    hal.gripper.move_to(width + 0.02, 0.05, 20.0)
+    run_until_stopped(hal, hal.gripper)
+    above = np.array([top[0], top[1], top[2] + height + 0.05])
+    at = np.array([top[0], top[1], top[2] + height - depth])
+    hal.arm.move_linear(Pose(above, rot), 0.1, 0.5)
+    run_until_stopped(hal, hal.arm)
+    hal.arm.move_linear(Pose(at, rot), 0.05, 0.5)
+    run_until_stopped(hal, hal.arm)
+    hal.gripper.move_to(0.0, 0.05, GRIP_N)
+    run_until_stopped(hal, hal.gripper)
+    hal.arm.move_linear(Pose(at + [0.0, 0.0, 0.05], rot), 0.05, 0.5)
+    run_until_stopped(hal, hal.arm)
+    for _ in range(200):
+        hal.step()
+    return hal
+
+
+def in_hand(hal, task: str):
+    """The part's position in the hand frame (m) and its tilt from the hand's axis (deg)."""
+    m, d = hal.scene.model, hal.scene.data
+    b, h = m.body(task).id, m.body("hand").id
+    rh, rp = d.xmat[h].reshape(3, 3), d.xmat[b].reshape(3, 3)
+    tilt = math.degrees(math.acos(float(np.clip(rh[:, 2] @ -rp[:, 2], -1.0, 1.0))))
+    return rh.T @ (d.xpos[b] - d.xpos[h]), tilt
+
+
+def pad_contacts(hal, task: str):
+    """(y, z, normal force, penetration) of every pad-part contact, in the hand frame, metres / N."""
+    m, d = hal.scene.model, hal.scene.data
+    b, h = m.body(task).id, m.body("hand").id
+    pads = {m.geom(n).id for n in hal.scene.hand.pads}
+    rh = d.xmat[h].reshape(3, 3)
+    out = []
+    f6 = np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        g1, g2 = int(c.geom1), int(c.geom2)
+        if {int(m.geom_bodyid[g1]), int(m.geom_bodyid[g2])} & {b} and ({g1, g2} & pads):
+            mujoco.mj_contactForce(m, d, i, f6)
+            p = rh.T @ (c.pos - d.xpos[h])
+            out.append((float(p[1]), float(p[2]), float(f6[0]), float(-c.dist)))
+    return out
+
+
+def push_along_pad_normal(hal, task: str, push_n: float = 20.0, on_steps: int = 100, off_steps: int = 200):
+    """Push the held part along the pad normal (tool X) with ``push_n`` for ``on_steps`` control
+    periods, then let go for ``off_steps``: the largest contact normal force (N), the largest move
+    of the part in the hand (m) and its largest change of tilt (deg). A protective stop raises."""
+    m, d = hal.scene.model, hal.scene.data
+    b, h = m.body(task).id, m.body("hand").id
+    normal = d.xmat[h].reshape(3, 3)[:, 0]
+    p0, t0 = in_hand(hal, task)
+    worst, moved, tilted = 0.0, 0.0, 0.0
+    f6 = np.zeros(6)
+    try:
+        for k in range(on_steps + off_steps):
+            d.xfrc_applied[b, :3] = normal * (push_n if k < on_steps else 0.0)
+            hal.step()
+            for i in range(d.ncon):
+                mujoco.mj_contactForce(m, d, i, f6)
+                worst = max(worst, abs(float(f6[0])))
+            p, t = in_hand(hal, task)
+            moved, tilted = max(moved, float(np.linalg.norm(p - p0))), max(tilted, abs(t - t0))
+    finally:
+        d.xfrc_applied[b] = 0.0
+    return worst, moved, tilted
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sim.grasp_bench", description=__doc__.split("\n\n")[0])
+    ap.add_argument("task", choices=sorted(PICK))
+    ap.add_argument("--solimp", nargs="*", default=[], metavar="DMIN,DMAX,WIDTH",
+                    help="settings of the finger pair's solimp to try (midpoint 0.5, power 2 as the board's); "
+                         "none: the board's own")
+    ap.add_argument("--push-n", type=float, default=20.0)
+    args = ap.parse_args(argv)
+    settings = [None] + [[float(x) for x in s.split(",")] for s in args.solimp]
+    print(f"| {args.task} finger pair solimp | sink at {GRIP_N:g} N | {args.push_n:g} N push: largest contact "
+          "force, largest move, tilt |")
+    print("| --- | ---: | --- |")
+    for s in settings:
+        if s is not None and len(s) != 3:
+            ap.error(f"--solimp {s}: expected DMIN,DMAX,WIDTH")
+        cell = None if s is None else {"board": {"friction": {f"finger_{args.task}": {"solimp": s + [0.5, 2.0]}}}}
+        hal = grasp(args.task, cell)
+        used = hal.scene.board_info.config["friction"][f"finger_{args.task}"].get("solimp", "board default")
+        sink = max(c[3] for c in pad_contacts(hal, args.task))
+        worst, moved, tilted = push_along_pad_normal(hal, args.task, args.push_n)
+        label = f"{list(used)[:3]}" + (" (the board's)" if s is None else "")
+        print(f"| {label} | {sink * 1e3:.3f} mm | {worst:.0f} N, {moved * 1e3:.2f} mm, {tilted:.2f} deg |", flush=True)
+        hal.close()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
