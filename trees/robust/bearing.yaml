@@ -63,7 +63,7 @@ root:
       # the 2 mm back off it, after a 5.5 mm lead at 50 mm/s; the moves down into the hole at
       # 50 mm/s; empty fingers at the 2F-85's top speed, 0.15 m/s; free moves at 0.25 m/s
       # (docs/trees.md, "Bearing: faster where nothing touches", "Bearing: under the paper's 20 s")
-      # a probe that fails (a finger met the plate on the way down: the hole is more than 7 mm
+      # a probe that fails (a finger met the plate on the way down: the hole is more than 4.7 mm
       # from where the camera put it; or no wall within reach, or walls too far apart) is tried
       # once more after a fresh look from the hole view, within 40 s of HAL time; a second
       # failure fails the tree before the bearing is picked (docs/verification.md, "Recovery")

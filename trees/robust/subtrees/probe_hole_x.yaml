@@ -51,7 +51,7 @@ root:
       - MoveAbs: {name: above, pose: "{hole_pose}", offset_z_m: "{above_m}", speed_mps: "{move_speed_mps}"}
       - BiasWrench: {name: bias_down, settle_s: "{settle_s}"}
       # down into the hole, guarded: a finger that lands on the plate means the hole is not where
-      # the camera says (more than 7 mm off); fail rather than press on the plate
+      # the camera says (for the bearing's hole, more than 4.7 mm off); fail rather than press on the plate
       - until:
           name: into_hole
           on_trip: failure
