@@ -273,3 +273,31 @@ def test_contact_peaks_runs_a_whole_trial(capsys):
     assert bench["main"]([str(tree), "--seed", "770000", "--n", "1"]) == 0
     out = capsys.readouterr().out
     assert "seed 770000: success, assembled; peak contact force" in out and "of 1 trials peaked above 200 N" in out, out
+
+
+def test_touch_heights_groups_the_insertion_ends_by_the_first_check(tmp_path, capsys):
+    """"touch_heights.py" on three synthetic trials: the probed hole's top at 39.9 mm; one touch
+    ends on the edge (21 mm up) and its first check fails, one in the bore (12.8 mm) and passes,
+    one never reaches a check and is left out."""
+
+    def trial(seed, touch_z_mm, check):
+        d = tmp_path / "tree" / f"seed_{seed}"
+        d.mkdir(parents=True)
+        ev = [{"node": "r/find_hole/probe_hole/probed", "status": "SUCCESS", "feedback": "(380.3, 39.3, 39.9) mm"}]
+        if check:
+            ev.append({"node": "r/assemble/straight_in/seated/check", "status": check})
+        (d / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in ev))
+        rows = ["t_s,z_m,running_node",
+                f"0.000,{(39.9 + touch_z_mm) / 1e3:.5f},r/assemble/straight_in/touch/down",
+                f"0.002,{(39.9 + 11.8) / 1e3:.5f},r/assemble/straight_in/push/down"]
+        (d / "timeseries.csv").write_text("\n".join(rows) + "\n")
+
+    trial(1, 21.0, "FAILURE")
+    trial(2, 12.8, "SUCCESS")
+    trial(3, 12.8, None)
+    bench = _load("touch_heights.py")
+    assert bench["main"]([str(tmp_path / "tree")]) == 0
+    out = capsys.readouterr().out
+    assert "2 trials" in out, out
+    assert "| passed | 1 | 0 | 0 | 1 | 11.80" in out and "| failed | 1 | 1 | 0 | 0 | 11.80" in out, out
+    assert bench["main"]([str(tmp_path / "missing")]) == 2
