@@ -90,8 +90,9 @@ def pad_contacts(hal, task: str):
 
 def push_along_pad_normal(hal, task: str, push_n: float = 20.0, on_steps: int = 100, off_steps: int = 200):
     """Push the held part along the pad normal (tool X) with ``push_n`` for ``on_steps`` control
-    periods, then let go for ``off_steps``: the largest contact normal force (N), the largest move
-    of the part in the hand (m) and its largest change of tilt (deg). A protective stop raises."""
+    periods, then let go for ``off_steps``: the largest contact normal force in the scene (N; the
+    held part touches only the fingers), the largest move of the part in the hand (m) and its
+    largest change of tilt (deg). A protective stop raises."""
     m, d = hal.scene.model, hal.scene.data
     b, h = m.body(task).id, m.body("hand").id
     normal = d.xmat[h].reshape(3, 3)[:, 0]
@@ -112,29 +113,43 @@ def push_along_pad_normal(hal, task: str, push_n: float = 20.0, on_steps: int = 
     return worst, moved, tilted
 
 
+def _solimp(text: str) -> list[float]:
+    try:
+        values = [float(x) for x in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(0.0 < v for v in values) or not values[0] <= values[1] < 1.0:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected DMIN,DMAX,WIDTH with 0 < DMIN <= DMAX < 1, WIDTH > 0")
+    return values
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sim.grasp_bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("task", choices=sorted(PICK))
-    ap.add_argument("--solimp", nargs="*", default=[], metavar="DMIN,DMAX,WIDTH",
+    ap.add_argument("--solimp", nargs="*", type=_solimp, default=[], metavar="DMIN,DMAX,WIDTH",
                     help="settings of the finger pair's solimp to try (midpoint 0.5, power 2 as the board's); "
-                         "none: the board's own")
+                         "the board's own row comes first")
     ap.add_argument("--push-n", type=float, default=20.0)
     args = ap.parse_args(argv)
-    settings = [None] + [[float(x) for x in s.split(",")] for s in args.solimp]
     print(f"| {args.task} finger pair solimp | sink at {GRIP_N:g} N | {args.push_n:g} N push: largest contact "
           "force, largest move, tilt |")
     print("| --- | ---: | --- |")
-    for s in settings:
-        if s is not None and len(s) != 3:
-            ap.error(f"--solimp {s}: expected DMIN,DMAX,WIDTH")
+    for s in [None] + args.solimp:
         cell = None if s is None else {"board": {"friction": {f"finger_{args.task}": {"solimp": s + [0.5, 2.0]}}}}
         hal = grasp(args.task, cell)
-        used = hal.scene.board_info.config["friction"][f"finger_{args.task}"].get("solimp", "board default")
-        sink = max(c[3] for c in pad_contacts(hal, args.task))
-        worst, moved, tilted = push_along_pad_normal(hal, args.task, args.push_n)
-        label = f"{list(used)[:3]}" + (" (the board's)" if s is None else "")
-        print(f"| {label} | {sink * 1e3:.3f} mm | {worst:.0f} N, {moved * 1e3:.2f} mm, {tilted:.2f} deg |", flush=True)
-        hal.close()
+        try:
+            used = hal.scene.board_info.config["friction"][f"finger_{args.task}"].get("solimp", "board default")
+            label = f"{list(used)[:3]}" + (" (the board's)" if s is None else "")
+            contacts = pad_contacts(hal, args.task)
+            if not contacts:
+                print(f"| {label} | the part is not in the fingers | - |", flush=True)
+                continue
+            sink = max(c[3] for c in contacts)
+            worst, moved, tilted = push_along_pad_normal(hal, args.task, args.push_n)
+            print(f"| {label} | {sink * 1e3:.3f} mm | {worst:.0f} N, {moved * 1e3:.2f} mm, {tilted:.2f} deg |",
+                  flush=True)
+        finally:
+            hal.close()
     return 0
 
 

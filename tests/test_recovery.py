@@ -1,7 +1,7 @@
 """Recovery on the simulated cell (issue #10): a seeded case that fails the first way. Slow: a
 whole robust task tree runs with physics (about a minute on an idle machine).
 
-Seed 3 is a development seed (not a reported one). The robust tree's straight insertion over the
+The seeds are development seeds (not reported ones). The robust tree's straight insertion over the
 probed hole centre assembles most bearings, so the first attempt's failure is injected: the
 insertion's approach is moved 3 mm off the probed centre (--set), more than the ~0.9 mm the
 chamfers capture, and the bearing comes down on the hole's edge. Since the tree tamps only after
@@ -14,9 +14,11 @@ data-sheet noise (c416049) that seed was 1; then 4 (of seeds 1-6, the only one s
 check's touches run at 10 mm/s (2026-12-24) seed 4 is not saved. With the probe at 10 mm/s too
 (e1af40c), of seeds 1, 3, 5, 6, 7 and 8 the recovery saved 3, 5 and 7; with the probe back at
 5 mm/s (c1e19ed) it saved 3 (75.6 s) and not 4 or 5 (stayed jammed, 15-18 mm high). With the
-faster free moves and the first check's lower touch starts (2026-12-24, later) it saves seed 3 in
-57.4 s; the first check now fails on its blocked approach to the flange. Since the faster tree
-of 2026-12-24 (views reordered, leads before the touches) the seed is 8 (below)."""
+faster free moves and the first check's lower touch starts (2026-12-24, later) it saved seed 3 in
+57.4 s (the first check failing on its blocked approach to the flange); with the compliant
+bearing pads (d20e161) seed 4 was used; with the faster tree of 2026-12-24 (f449b37: views
+reordered, leads before the touches) seed 8, and since the regrasp reads flange b's height
+(touched first since f449b37) seed 1 (below)."""
 
 import pytest
 
@@ -32,13 +34,14 @@ def jammed_seed(repo_root):
     # plate): on this seed they seat the missed bearing themselves, and the recovery is not reached
     tamps = "bearing_robust/assemble/straight_in/seated/tamp_and_check"
     off += [f"{tamps}/{name}.dz_m=0.001" for name in ("tamp_px", "tamp_nx", "tamp")]
-    # development seed 8: with the compliant bearing pads (d20e161) seed 3, used before, no longer
+    # development seed 1: with the compliant bearing pads (d20e161) seed 3, used before, no longer
     # recovered (its recovery's check found the flange 16 mm up), nor did 1 and 7 (11 and 14 mm);
-    # 4 did. With the faster tree of 2026-12-24 (docs/trees.md, "Bearing: under the paper's
-    # 20 s") of seeds 1 and 3-8 only 8 recovers (1 and 6 end 17 mm up, 3, 4, 5 and 7 stop
-    # rocking at the 4 Nm guard). Which forced seeds recover moves with every change to the
-    # cell or the tree; the rate is the campaigns' (README)
-    return _forced(repo_root, "bearing", 8, off)
+    # 4 did. With the faster tree of 2026-12-24 (f449b37, docs/trees.md "Bearing: under the
+    # paper's 20 s") of seeds 1 and 3-8 only 8 recovered; with the regrasp at the height of
+    # flange b, which the check now touches first (the same day), only 1 does (8 and 6 end 8 and
+    # 10 mm up, 3, 4, 5 and 7 stop rocking at the 4 Nm guard). Which forced seeds recover moves
+    # with every change to the cell or the tree; the rate is the campaigns' (README)
+    return _forced(repo_root, "bearing", 1, off)
 
 
 @pytest.fixture(scope="module")

@@ -152,13 +152,13 @@ friction:
   # short axis, (3 pi / 16) mu b = 2.4e-4 m. Nut: a line across the flat (L ~ 11 mm), Hertz
   # strip b = sqrt(4 F R / (pi L E*)) = 0.48 mm -> 1.42e-4 m; the line's approach, (P / pi E*)
   # (2 ln(4 R / b) - 1), 0.134 mm (python -m sim.hertz). The board's stiff contact sank 0.09 mm
-  # there, and a held nut pushed sideways with 20 N rattled between the stiff pads (moved 2.5 mm
-  # and tilted 3 deg in a few steps, contact forces to 113 N; the bench test in
+  # there, and a held nut pushed sideways with 20 N rattled between the stiff pads (moved 2.49 mm
+  # and tilted 3.1 deg in two jerks, contact forces to 113 N; the bench test in
   # docs/bench-tests.md "Phantom contacts and rattle"). Softened to [0.97, 0.99, 3e-4]: it sinks
   # 0.15 mm (1.13 x the line's approach) and holds still under the push. In the sweep there
   # (13 settings) the four that rattled all had d_max 0.99 within 0.1-0.2 mm; of the nine that
   # did not, this one sank closest to the approach (the others 0.17-0.72 mm). A choice, shown
-  # with its sweep in docs/bench-tests.md "Grasp".
+  # with its sweep in docs/bench-tests.md "Phantom contacts and rattle" (1b).
   # Bearing: gripped with the tips 1.4 mm above the flange's bottom (Pickpart pick_depth_m
   # -6 mm), so the tip's edge meets the flange's rim as it meets the pulley's: crossed cylinders
   # (tip R 2 mm, rim R 25 mm), Hertz at 40 N an ellipse 4.0 x 0.77 mm, approach 0.43 mm

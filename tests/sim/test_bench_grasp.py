@@ -182,10 +182,10 @@ def test_compliant_nut_pad_sinks_in_by_the_line_contact_approach():
 def test_held_part_pushed_along_the_pad_normal_does_not_rattle(task):
     """A 20 N push on the held part along the pad normal for 0.2 s (what a hole wall or a stud
     gives it), then 0.4 s free: statically one pad carries grip + push = 60 N; allow twice that
-    for the transient, and the part must stay where the fingers hold it (the pads give 0.1-0.2 mm
-    under the push). With the stiff pad contact the bearing rattled between the pads and the
-    arm's protective stop tripped (wrist 11 Nm); the nut stayed under 120 N but jumped 2.5 mm and
-    tilted 3 deg in the fingers within a few steps, at the push and again at its release."""
+    for the transient, and the part must stay where the fingers hold it (it moves 0.07-0.12 mm
+    with the pads' give under the push). With the stiff pad contact the bearing rattled between the pads and the
+    arm's protective stop tripped (wrist 11 Nm); the nut stayed under 120 N but moved 2.49 mm and
+    tilted 3.1 deg in the fingers, in two jerks, at the push and at its release."""
     hal = _grasp(task)
     push = 20.0
     worst, moved, tilted = grasp_bench.push_along_pad_normal(hal, task, push)   # a protective stop raises
@@ -202,5 +202,6 @@ def test_grasp_bench_prints_the_sweep_rows(capsys):
     assert len(rows) == 2 and "(the board's)" in rows[0] and rows[1].startswith("| [0.95, 0.99, 0.0001]"), rows
     moved_mm = float(rows[1].split(",")[-2].split()[0])
     assert moved_mm > 0.5, rows[1]
-    with pytest.raises(SystemExit):
-        grasp_bench.main(["nut", "--solimp", "0.95,0.99"])
+    for bad in ("0.95,0.99", "0.95,0.99,x", "0.99,0.95,1e-4"):
+        with pytest.raises(SystemExit):          # refused before any grasp is simulated
+            grasp_bench.main(["nut", "--solimp", bad])

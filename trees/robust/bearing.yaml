@@ -131,7 +131,9 @@ root:
                     name: recover
                     children:
                       # over the probed centre, at the height where the tips touched the flange
-                      - ComposePose: {name: regrasp_pose, xy: "{/hole_probed}", z: "{flange_touch_a}", pose: "{regrasp_at}"}
+                      # (flange b: the check touches it first, so a check that stopped at a
+                      # still measured it)
+                      - ComposePose: {name: regrasp_pose, xy: "{/hole_probed}", z: "{flange_touch_b}", pose: "{regrasp_at}"}
                       # the fingers turned 90 deg, to close along Y: the check found the flange
                       # level along Y, so a tilt is about Y and the pads take the flange on its
                       # tilt axis; the tips close 5 mm below the touched top; no lift

@@ -85,7 +85,7 @@ root:
                     name: recover
                     children:
                       # over the hole's centre, at the height where the tips touched the flange
-                      - ComposePose: {name: regrasp_pose, xy: "{hole_pose}", z: "{flange_touch_a}", pose: "{regrasp_at}"}
+                      - ComposePose: {name: regrasp_pose, xy: "{hole_pose}", z: "{flange_touch_b}", pose: "{regrasp_at}"}
                       # a jam that does not come out when pulled ends the recovery (FAILURE) at
                       # 40 N, half the safety layer's 80 N cap, instead of the arm pulling on it
                       # until the protective stop (all 20 robust bearing trials at c7f529e)

@@ -14,14 +14,20 @@ root:
     children:
       - MoveAbs: {name: above, pose: "{hole_pose}", offset_z_m: 0.03}
       - BiasWrench: {name: bias, settle_s: 0.15}
-      # down 6 mm at 50 mm/s, to 24 mm above the hole's top: the bearing's first contact, on the hole's
-      # edge, comes with the TCP 20.1-21.3 mm above it (40 development trials, docs/trees.md,
-      # "Bearing: faster where nothing touches"); a contact sooner ends this move, and the touch
-      # at 10 mm/s goes on from where it stopped
-      - until:
+      # down 6 mm at 50 mm/s, to 24 mm above the hole's top: a touch on the hole's edge ends with
+      # the TCP 19.4-21.3 mm above it (docs/trees.md "Bearing: faster where nothing touches" and
+      # "Bearing: under the paper's 20 s"; at most 21.26 mm in the 300 trials at f449b37); a
+      # contact sooner (or a move that fails otherwise) backs the bearing 3 mm up, and the touch
+      # at 10 mm/s finds the contact from there (none of those 300 trials needed it)
+      - fallback:
           name: approach
-          guard: {MaxDownForce: {name: early_contact, force_n: 2.0}}
-          do: {MoveRel: {name: near, axis: -z, distance_m: 0.006, speed_mps: 0.05}}
+          children:
+            - until:
+                name: approach_free
+                on_trip: failure
+                guard: {MaxDownForce: {name: early_contact, force_n: 2.0}}
+                do: {MoveRel: {name: near, axis: -z, distance_m: 0.006, speed_mps: 0.05}}
+            - MoveRel: {name: approach_back, axis: z, distance_m: 0.003, speed_mps: 0.05}
       - until:
           name: touch
           guard: {MaxDownForce: {name: contact, force_n: 2.0}}

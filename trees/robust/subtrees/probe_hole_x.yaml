@@ -24,7 +24,8 @@ ports:
   tips_below_tcp_m: 0.012    # cell.yaml gripper pad_half_m z: the TCP is between the pad centres
   reach_m: 0.012             # longest travel to the first wall (4.7 mm plus the camera's 2.4 mm, plus margin)
   across_max_m: 0.03         # longest travel on to the other wall, and the most the two touches may lie apart
-                             # (9.4 mm less the 2 mm back off the first, for the bearing's hole and these fingers)
+                             # (for the bearing's hole and these fingers they lie 9.4 mm apart, so the travel
+                             # after the 2 mm back off the first is 7.4 mm)
   wall_n: 2.0                # a wall when |Fx| exceeds this
   probe_speed_mps: 0.005     # slow: the guard stops within 0.01 mm
   settle_s: 0.3
@@ -37,8 +38,9 @@ ports:
   deeper_speed_mps: 0.01
   off_speed_mps: 0.01        # the 2 mm moves back off a wall
   lead_m: 0.0                # before the slow touch of the first wall, this much of the way at lead_speed_mps
-                             # (guarded alike); a wall met in the lead sends the fingers back to where it
-                             # began and the slow touch finds it from there. reach_m counts from the lead's end
+                             # (guarded alike); a wall met in the lead (or a lead that fails otherwise) sends
+                             # the fingers back to where it began (MeasureTcp, MoveAbs) and the slow touch
+                             # finds the wall from there. reach_m counts from where the lead ended
   across_lead_m: 0.0         # the same before the second wall, whose distance the hole's size fixes (the
                              # camera's error moves both walls alike); across_max_m counts from the lead's end
   lead_speed_mps: 0.05
@@ -63,6 +65,7 @@ root:
           guard: {MaxForce: {name: blocked_deeper, limit_n: 5.0}}
           do: {MoveRel: {name: down, axis: -z, distance_m: "{tip_depth_m}", speed_mps: "{deeper_speed_mps}"}}
       - BiasWrench: {name: bias_px, settle_s: "{settle_s}"}
+      - MeasureTcp: {name: lead_px_from, pose: "{lead_px_start}"}
       - fallback:
           name: lead_px
           children:
@@ -71,7 +74,7 @@ root:
                 on_trip: failure
                 guard: {WrenchThreshold: {name: early_px, axis: fx, trip_when: abs_above, limit: "{wall_n}"}}
                 do: {MoveRel: {name: lead_px_move, axis: x, distance_m: "{lead_m}", speed_mps: "{lead_speed_mps}"}}
-            - MoveRel: {name: lead_px_back, axis: -x, distance_m: "{lead_m}", speed_mps: "{off_speed_mps}"}
+            - MoveAbs: {name: lead_px_back, pose: "{lead_px_start}", speed_mps: "{off_speed_mps}"}
       - until:
           name: to_wall_px
           on_complete: failure       # no wall within reach: not in the hole
@@ -80,6 +83,7 @@ root:
       - MeasureTcp: {name: at_wall_px, pose: "{/wall_px}"}
       - MoveRel: {name: off_px, axis: -x, distance_m: 0.002, speed_mps: "{off_speed_mps}"}
       - BiasWrench: {name: bias_nx, settle_s: "{settle_s}"}
+      - MeasureTcp: {name: lead_nx_from, pose: "{lead_nx_start}"}
       - fallback:
           name: lead_nx
           children:
@@ -88,7 +92,7 @@ root:
                 on_trip: failure
                 guard: {WrenchThreshold: {name: early_nx, axis: fx, trip_when: abs_above, limit: "{wall_n}"}}
                 do: {MoveRel: {name: lead_nx_move, axis: -x, distance_m: "{across_lead_m}", speed_mps: "{lead_speed_mps}"}}
-            - MoveRel: {name: lead_nx_back, axis: x, distance_m: "{across_lead_m}", speed_mps: "{off_speed_mps}"}
+            - MoveAbs: {name: lead_nx_back, pose: "{lead_nx_start}", speed_mps: "{off_speed_mps}"}
       - until:
           name: to_wall_nx
           on_complete: failure
