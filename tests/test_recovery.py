@@ -189,3 +189,44 @@ def test_robust_nut_threads_on_when_the_first_thread_gives_up(gave_up_nut):
     # the search for a dropped nut never ran
     assert not [e for e in result.events if "/repick/" in e["node"]]
     _assembled(result)
+
+
+# The leads of the faster robust bearing (f449b37, docs/trees.md "Bearing: under the paper's
+# 20 s"): a guarded part of a touch's way at 50 mm/s, and when it meets something, a way back
+# before the slow touch. No trial of the 300 reported met anything in a lead, so the branch is
+# forced here, on development seed 790002: the probe's second lead lengthened past the wall
+# (9 mm against the 7.4 mm free), and the insertion's approach lengthened to 20 mm, into the
+# seat (the flange meets the plate 17 mm below its start).
+
+def _probed_centre_mm(result):
+    fb = _events(result, "find_hole/probe_hole/centre", "SUCCESS")[0]["feedback"]   # "(x, y, z) mm, ..."
+    return [float(v) for v in fb.split(")")[0].strip("(").split(",")]
+
+
+@pytest.fixture(scope="module")
+def lead_base(repo_root):
+    return _forced(repo_root, "bearing", 790002, [])
+
+
+def test_a_probe_lead_that_meets_the_wall_goes_back_and_the_slow_touch_finds_the_same_centre(repo_root, lead_base):
+    result = _forced(repo_root, "bearing", 790002, ["bearing_robust/find_hole/probe_hole.across_lead_m=0.009"])
+    trips = [e for e in result.events if e.get("kind") == "guard" and e["node"].endswith("probe_hole/lead_nx/lead_nx_free")]
+    assert trips, "the lengthened lead should have met the wall"
+    assert _events(result, "probe_hole/lead_nx/lead_nx_back", "SUCCESS"), "back to where the lead began"
+    assert not _events(lead_base, "probe_hole/lead_nx/lead_nx_back", "SUCCESS")
+    base, forced = _probed_centre_mm(lead_base), _probed_centre_mm(result)
+    assert abs(forced[0] - base[0]) < 0.05 and abs(forced[1] - base[1]) < 0.05, (base, forced)
+    _assembled(result)
+
+
+def test_an_approach_that_meets_the_part_backs_off_and_the_touch_is_slow(repo_root):
+    result = _forced(repo_root, "bearing", 790002,
+                     ["bearing_robust/assemble/straight_in/approach/approach_free/near.distance_m=0.02"])
+    trips = [e for e in result.events if e.get("kind") == "guard" and e["node"].endswith("straight_in/approach/approach_free")]
+    assert trips, "the lengthened approach should have met the seat"
+    assert _events(result, "straight_in/approach/approach_back", "SUCCESS")
+    touch = [e for e in result.events if e.get("kind") == "guard" and e["node"].endswith("straight_in/touch")]
+    # the slow touch's own contact: at 10 mm/s its 2 N guard trips within a fraction of a newton of
+    # the limit (without the back-off it would trip at once on the approach's leftover 3.4 N)
+    assert touch and -2.5 < touch[0]["measured"] < -2.0, touch
+    _assembled(result)
