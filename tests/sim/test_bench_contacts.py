@@ -95,8 +95,9 @@ def test_flat_seated_bearing_gets_no_phantom_contact():
 
 
 def test_the_cell_scenes_collide_at_their_tasks_tolerance():
-    """The path the trials take (sim/scene.py -> apply_solver_settings(..., task)): the bearing's
-    scene at its finer tolerance, the pulley's and the nut's at the default."""
+    """The path the trials take (sim/scene.py -> apply_solver_settings(..., task)): each scene at
+    its board.yaml tolerance (today MuJoCo's default for all three; a ccd_tolerance_by_task entry
+    would set its scene's)."""
     from sim.hal import SimHAL
 
     by_task = CFG["solver"]["ccd_tolerance_by_task"]
