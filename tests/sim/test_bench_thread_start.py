@@ -16,13 +16,16 @@ CFG = load_board_config()
 TH_SEAT = CFG["threading"]["seat_clearance_m"]
 
 
-def _nut_on_the_stud(start_rad: float, offset_m=(0.0, 0.0, 0.0)):
-    """Board-only scene with the nut's frame origin at the stud's tip + ``offset_m``."""
+def _nut_on_the_stud(start_rad: float, offset_m=(0.0, 0.0, 0.0), nut: dict | None = None):
+    """Board-only scene with the nut's frame origin at the stud's tip + ``offset_m``; ``nut``:
+    board.yaml parts.nut entries to change."""
     spec = mujoco.MjSpec()
     apply_solver_settings(spec)
     spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
-    info = build_board(spec, "nut", np.random.default_rng(0), perturb=False,
-                       config={"threading": {"nut_thread_start_rad": start_rad}})
+    config = {"threading": {"nut_thread_start_rad": start_rad}}
+    if nut:
+        config["parts"] = {"nut": dict(nut)}
+    info = build_board(spec, "nut", np.random.default_rng(0), perturb=False, config=config)
     m = spec.compile()
     d = mujoco.MjData(m)
     rt = BoardRuntime(m, d, info)
@@ -121,3 +124,64 @@ def test_an_upside_down_nut_engages_and_runs_down_the_stud_as_an_upright_one():
         mujoco.mj_step(m, d)
     out = rt.outcome(m, d)
     assert out["success"] and out["details"]["nut_upside_down"], out
+
+
+# --- a nut released off-centre on the stud's tip: it hangs or it falls ---------------------------
+
+STUD = CFG["board"]["stud"]
+D_A_M = CFG["parts"]["nut"]["countersink_diameter_m"]   # 12.5 mm; ISO 4032's d_a: 12.0-13.0 mm
+
+
+def e_hang_m(countersink_diameter_m: float) -> float:
+    """Hand calculation. Released square with its axis e off the stud's, the nut lands on the rim
+    of the stud's tip (the lip at the top of the lead-in, diameter d_tip). While that rim lies
+    under the nut's 90 deg countersink (e < (d_a - d_tip) / 2), the countersink's 45 deg face
+    meets it, and the rim's reaction, inside a friction cone of atan(mu_lip) = 35 deg, leans
+    towards the stud's axis: the nut slides back onto the lead-in and hangs there on two
+    contacts, cocked. Beyond it the rim is under the nut's flat face, and the nut's support (its
+    annulus, bore radius d_bore / 2 = 5.05 mm, on the tip's disc of radius 4.9 mm) lies wholly on
+    one side of its centre of mass, since d_bore > d_tip: it tips over the rim and falls off."""
+    return (countersink_diameter_m - STUD["tip_diameter_m"]) / 2.0   # nominal: 1.35 mm
+
+
+def _released_off_centre(e_m: float, direction_deg: float, duration_s: float, d_a_m: float = D_A_M):
+    """The nut (countersunk to ``d_a_m``) released at rest 0.5 mm above the stud's tip, its axis
+    e_m off the stud's along ``direction_deg`` (lab frame); returns its axis' offset from the
+    stud's, its lower face's height above the tip, its tilt, and whether the thread engaged,
+    after ``duration_s``."""
+    a = math.radians(direction_deg)
+    m, d, rt, th, nb = _nut_on_the_stud(0.0, (e_m * math.cos(a), e_m * math.sin(a), 0.0005),
+                                        nut={"countersink_diameter_m": d_a_m})
+    mujoco.mj_forward(m, d)
+    for _ in range(int(round(duration_s / m.opt.timestep))):
+        rt.before_step(m, d)
+        mujoco.mj_step(m, d)
+    assert all(w.number == 0 for w in d.warning), "the simulation became unstable"
+    rel = d.xpos[nb] - d.site_xpos[th.tip_site]
+    axis = d.xmat[nb].reshape(3, 3)[:, 2]
+    return (float(np.hypot(rel[0], rel[1])), float(rel[2]),
+            math.degrees(math.acos(min(1.0, abs(float(axis[2]))))), th.state.engaged)
+
+
+# the board's countersink along a countersink box's face and between two boxes, and the two ends
+# of ISO 4032's d_a range
+CASES = [(D_A_M, 0.0), (D_A_M, 7.5), (0.012, 0.0), (0.013, 0.0)]
+
+
+@pytest.mark.parametrize("d_a_m, direction_deg", CASES)
+def test_a_nut_released_off_centre_hangs_cocked_on_the_lead_in_inside_the_countersink(d_a_m, direction_deg):
+    # 0.2 mm inside: within ~0.2 mm of e* the landing decides (measured with d_a 13.0 mm: at
+    # e* - 0.1 mm it fell; with 12.8 mm, at e* - 0.1 mm it fell and at e* it hung)
+    off, height, tilt, engaged = _released_off_centre(e_hang_m(d_a_m) - 0.0002, direction_deg, 5.0, d_a_m)
+    # on the lead-in, not caught (nothing turns it). How it hangs is the landing's: measured 0.01-0.9
+    # mm off the axis and 0.2-16 deg cocked, most outside the thread's 0.4 mm / 2 deg window
+    # (docs/bench-tests.md), so it needs squaring before a turn can catch it
+    assert off < 1.5e-3 and height > -3e-3, f"fell: {off * 1e3:.2f} mm off, {height * 1e3:.2f} mm, {tilt:.1f} deg"
+    assert not engaged
+
+
+@pytest.mark.parametrize("d_a_m, direction_deg", CASES)
+def test_a_nut_released_beyond_the_countersink_falls_off_the_stud(d_a_m, direction_deg):
+    off, height, tilt, engaged = _released_off_centre(e_hang_m(d_a_m) + 0.0001, direction_deg, 1.0, d_a_m)
+    assert off > 10e-3 and height < -3e-3, f"hangs: {off * 1e3:.2f} mm off, {height * 1e3:.2f} mm, {tilt:.1f} deg"
+    assert not engaged
