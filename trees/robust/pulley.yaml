@@ -11,7 +11,7 @@
 # before going to the safe pose (moving away while holding would pull the pulley off).
 tree: pulley_robust
 task: pulley
-include: [subtrees/insert_part_spiral_pressed.yaml, subtrees/check_pulley_seat.yaml]
+include: [subtrees/insert_part_spiral_pressed.yaml, subtrees/check_pulley_seat.yaml, subtrees/check_grasp_square.yaml]
 root:
   sequence:
     name: pulley
@@ -24,7 +24,32 @@ root:
       - MoveAbs: {name: to_pulley_view, pose: "{pulley_view}"}
       - CircleLocator: {name: locate_pulley, diameter_m: 0.032, distance_m: "{pulley_view_distance_m}",
                         pose: "{pulley_pose}"}
-      - Pickpart: {name: pick, pose: "{pulley_pose}", diameter_m: 0.032, pick_depth_m: -0.003}  # pad tips 1 mm above the tray
+      - Pickpart: {name: pick, pose: "{pulley_pose}", diameter_m: 0.032, pick_depth_m: -0.003,  # pad tips 1 mm above the tray
+                   lift_m: 0.005}
+      # beyond the paper: a pulley tilted in the fingers (the paper's pivot) is found by setting it
+      # back on the tray (subtrees/check_grasp_square.yaml), and put back and picked again, once
+      - fallback:
+          name: grasp
+          children:
+            - check_grasp_square: {name: check_grasp, lift_m: 0.005}
+            - timeout:
+                name: regrasp
+                duration_s: 40         # open, view, look, pick and check: ~15 s
+                child:
+                  sequence:
+                    name: put_back_and_pick_again
+                    children:
+                      - OpenGripper: {name: put_back}       # it stands on the tray: let it settle there
+                      - MoveRel: {name: clear, axis: z, distance_m: 0.05, speed_mps: 0.1}
+                      - MoveAbs: {name: to_pulley_view_again, pose: "{pulley_view}"}
+                      - CircleLocator: {name: locate_pulley_again, diameter_m: 0.032, distance_m: "{pulley_view_distance_m}",
+                                        pose: "{pulley_pose}"}
+                      - Pickpart: {name: pick_again, pose: "{pulley_pose}", diameter_m: 0.032, pick_depth_m: -0.003,
+                                   lift_m: 0.005}
+                      - check_grasp_square: {name: check_grasp_again, lift_m: 0.005}
+            - force_failure:
+                name: let_go_of_tilted
+                child: {OpenGripper: {name: release_tilted}}
       - insert_part_spiral_pressed:
           name: insert
           insert_pose: "{shaft_pose}"
