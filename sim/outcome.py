@@ -132,13 +132,21 @@ def bearing_outcome(obs: PartObservation, geo: dict, tol: Tolerances) -> dict:
 def pulley_outcome(obs: PartObservation, geo: dict, tol: Tolerances, spins_freely) -> dict:
     """On the shaft, resting on the plate, free to rotate (``spins_freely``: test result)."""
     g = geo["pulley"]
-    rel = _frame(obs, obs.position)
+    # the simulated pulley is a plain disc (sim/parts.py add_pulley: no hub), so either face may
+    # go down: upside down its lower face is the top of its own frame, and its tilt is taken from
+    # the shaft's axis (as the nut's). Until 2026-12-24 an upside-down pulley seated on the shaft
+    # was labelled jammed (seat gap = its width), which the tree's seat check rightly passed
     tilt = tilt_rad(obs)
+    upside_down = tilt > math.pi / 2.0
+    if upside_down:
+        tilt = math.pi - tilt
+    rel = _frame(obs, obs.position + (g["top_z"] * obs.rotation[:, 2] if upside_down else 0.0))
     mid = _frame(obs, obs.position + obs.rotation @ np.array([0.0, 0.0, g["top_z"] / 2.0]))
     radial_mid = float(np.hypot(mid[0], mid[1]))
     shaft_len = geo["shaft_length"]
     d = {"tilt_deg": math.degrees(tilt), "radial_offset_m": radial_mid, "seat_gap_m": float(rel[2]),
-         "spins_freely": spins_freely, "speed_mps": obs.speed_mps, "held": obs.held}
+         "spins_freely": spins_freely, "speed_mps": obs.speed_mps, "held": obs.held,
+         "upside_down": upside_down}
     mode = _common(obs, tol, d)
     if mode:
         return _result(False, mode, d)

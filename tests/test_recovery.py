@@ -230,3 +230,52 @@ def test_an_approach_that_meets_the_part_backs_off_and_the_touch_is_slow(repo_ro
     # the limit (without the back-off it would trip at once on the approach's leftover 3.4 N)
     assert touch and -2.5 < touch[0]["measured"] < -2.0, touch
     _assembled(result)
+
+
+class _Knock:
+    """The injected failure of a grasp: while the pick lifts the pulley (the part 2 mm off the
+    tray), a torque about the fingers' axis (lab X) for a moment, as a knock would; the grasp gives
+    way at ~0.07 Nm (docs/bench-tests.md), and the pulley stays tilted in the fingers. Reaches
+    into the simulator, as only a test may."""
+
+    def __init__(self, node: str, torque_nm: float, duration_s: float):
+        self.node, self.torque_nm, self.duration_s = node, torque_nm, duration_s
+        self.t0 = None
+        self.tilt_deg = None
+
+    def observe(self, ex):
+        import math
+
+        d = getattr(ex.hal, "inner", ex.hal).scene.data
+        body = d.body("pulley")
+        running = ex.running_node()
+        if self.t0 is None and running is not None and ex.path_of(running) == self.node and body.xpos[2] > 0.042:
+            self.t0 = d.time
+        if self.t0 is not None:
+            on = d.time < self.t0 + self.duration_s
+            body.xfrc_applied[3:6] = [self.torque_nm if on else 0.0, 0.0, 0.0]
+            if not on and self.tilt_deg is None:
+                self.tilt_deg = math.degrees(math.acos(min(1.0, abs(float(body.xmat[8])))))
+
+
+@pytest.fixture(scope="module")
+def tilted_pulley(repo_root):
+    """The robust pulley knocked in the fingers as the pick lifts it (0.1 Nm for 0.1 s,
+    development seed 790101): tilted about 20 deg. Without the grasp check the same knock ended
+    with the pulley upside down on the shaft (0.1 Nm) or on the plate (0.07 Nm, 13.6 deg)."""
+    knock = _Knock("pulley_robust/pick", 0.1, 0.1)
+    trial = run_trial(repo_root / "trees" / "robust" / "pulley.yaml", "sim", seed=790101, observers=[knock])
+    return trial.result, knock
+
+
+def test_robust_pulley_finds_a_pulley_tilted_in_the_fingers_puts_it_back_and_picks_it_again(tilted_pulley):
+    result, knock = tilted_pulley
+    assert knock.tilt_deg is not None and knock.tilt_deg > 10.0, knock.tilt_deg
+    # set back on the tray, the tilted pulley's rim meets it millimetres above where a square
+    # one would: the first check fails, the pulley is put back, looked at, picked and is square
+    failed = _events(result, "grasp/check_grasp/square", "FAILURE")
+    assert failed and "outside" in failed[0]["feedback"], result.message
+    for node in ("put_back_and_pick_again/put_back", "put_back_and_pick_again/locate_pulley_again",
+                 "put_back_and_pick_again/pick_again", "check_grasp_again/square"):
+        assert _events(result, node, "SUCCESS"), (node, result.message)
+    _assembled(result)

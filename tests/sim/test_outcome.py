@@ -66,6 +66,10 @@ def test_bearing_labels(state, mode):
     (dict(offset=(0, 0.006, 0.052), tilt_deg=5.0), None, "hanging"),   # on the shaft's tip
     (dict(offset=(0, 0.020, 0.0)), None, "dropped"),             # fell off onto the plate
     (dict(offset=(0, 0.020, 0.0), held=True), None, "other"),
+    # upside down (a plain disc, either face down): its lower face is its frame's top
+    (dict(offset=(0, 0, 0.010), tilt_deg=180.0), True, None),
+    (dict(offset=(0, 0, 0.030), tilt_deg=179.7), None, "jammed"),          # bound 20 mm up
+    (dict(offset=(0, 0, 0.0103), tilt_deg=177.0), None, "tilted"),
 ])
 def test_pulley_labels(state, spins, mode):
     r = oc.pulley_outcome(obs(**state), GEO, TOL, spins_freely=spins)
@@ -165,6 +169,22 @@ def test_pulley_seated_spins_and_lying_beside_the_shaft_is_dropped():
     assert out["details"]["spins_freely"] is True
     b.place("pulley", base + np.array([0.0, 0.025, 1e-5]))
     assert b.settle()["failure_mode"] == "dropped"
+
+
+def test_an_upside_down_pulley_seated_on_the_shaft_is_assembled():
+    """The simulated pulley is a plain disc: upside down its lower face is its frame's top, and
+    seated it is assembled, as an upright one (robust pulley, seed 791033 at 0228a4a: a dropped
+    pulley that landed upside down was picked, inserted and verified, and the predicate called it
+    jammed, 10 mm up: its width)."""
+    b = Board("pulley")
+    base = b.info.truth["shaft_top"].position - np.array([0, 0, 0.052])
+    flip = rpy_to_matrix(math.pi, 0.0, 0.0)
+    width = b.info.geometry["pulley"]["top_z"]
+    b.place("pulley", base + np.array([0, 0, width + 1e-5]), flip)
+    out = b.settle()
+    assert out["success"], out
+    assert out["details"]["upside_down"] and out["details"]["tilt_deg"] < 1.0, out["details"]
+    assert abs(out["details"]["seat_gap_m"]) < 1e-4 and out["details"]["spins_freely"] is True
 
 
 def test_free_spin_test_does_not_change_the_trial():
