@@ -379,3 +379,45 @@ root:
         assert result.outcome == "success", result.message
     else:
         assert result.outcome == "failure" and "t/check/seated failed" in result.message, result.message
+
+
+GRASP_CHECK = """
+tree: t
+include: [CHECK]
+root:
+  sequence:
+    - SetGripperOpen: {name: open, width_m: 0.05}
+    - CloseGripper: {name: close}
+    - check_grasp_square: {name: grasp}
+"""
+
+
+@pytest.mark.parametrize("held_m, meets_below_m, passes", [
+    (0.0312, 0.005, True),     # held square: the tray 5 mm below the lift (+ the 0.5 mm spring at 1 N)
+    (0.0312, 0.0025, False),   # tilted: its rim meets the tray 2.5 mm sooner
+    (None, 0.005, False),      # nothing in the fingers: they shut
+])
+def test_grasp_check_passes_a_square_grasp_and_fails_a_tilted_one_or_empty_fingers(write_tree, held_m, meets_below_m, passes):
+    """trees/robust/subtrees/check_grasp_square.yaml on the scripted HAL: the part lifted 5 mm
+    (the TCP at 0.300 m) and set back down on a tray that, for the TCP, is ``meets_below_m``
+    lower. A square grasp passes and is lifted 50 mm; a tilted one fails at `square` and stays
+    on the tray (no lift); empty fingers fail at `holds` before anything moves down."""
+    from pathlib import Path
+
+    check = Path(__file__).resolve().parents[1] / "trees" / "robust" / "subtrees" / "check_grasp_square.yaml"
+    hal = ScriptedHAL(start=Pose([0.45, -0.2, 0.300], DOWN),
+                      wrench_fn=spring_surface(z_surface=0.300 - meets_below_m, stiffness_npm=2000.0))
+    hal.gripper.object_width = held_m
+    result, ex, tree = run_yaml(write_tree(GRASP_CHECK.replace("CHECK", str(check))), hal)
+    z_end = hal.arm.pose.position[2]
+    if passes:
+        assert result.outcome == "unverified", result.message
+        assert "+5.5" in _success_feedback(result, "t/grasp/square")
+        assert z_end == pytest.approx(0.300 - 0.0055 + 0.05, abs=2e-4), z_end
+    elif held_m is None:
+        assert result.outcome == "failure" and "t/grasp/holds failed" in result.message, result.message
+        assert z_end == pytest.approx(0.300, abs=1e-6), z_end        # nothing moved down
+    else:
+        assert result.outcome == "failure" and "t/grasp/square failed" in result.message, result.message
+        assert "+3.0" in result.message and "outside" in result.message, result.message
+        assert z_end < 0.300 - 0.002, z_end                             # left on the tray, not lifted

@@ -6,8 +6,10 @@
 # (subtrees/check_pulley_seat.yaml). The paper's three tamps and twist run only when that
 # check fails, and are checked again; when that fails too, a pulley that fell off the shaft is
 # looked for around it, picked, inserted and checked once more (repick). Only a passed check
-# reaches Verified, so `bt-assembly run` exits 0 only then. The paper's pulley: 32 mm (MBRFA30-2-P6) onto the 6 mm shaft, spiral search,
-# three tamps and a twist. Deviation from the paper's listing: the trees open the gripper
+# reaches Verified, so `bt-assembly run` exits 0 only then. After the pick, the grasp is checked
+# (subtrees/check_grasp_square.yaml: in the fingers and square; else put back and picked again).
+# The paper's pulley: 32 mm (MBRFA30-2-P6) onto the 6 mm shaft, spiral search, three tamps and a
+# twist. Deviation from the paper's listing: the trees open the gripper
 # before going to the safe pose (moving away while holding would pull the pulley off).
 tree: pulley_robust
 task: pulley
@@ -25,9 +27,10 @@ root:
       - CircleLocator: {name: locate_pulley, diameter_m: 0.032, distance_m: "{pulley_view_distance_m}",
                         pose: "{pulley_pose}"}
       - Pickpart: {name: pick, pose: "{pulley_pose}", diameter_m: 0.032, pick_depth_m: -0.003,  # pad tips 1 mm above the tray
-                   lift_m: 0.005}
-      # beyond the paper: a pulley tilted in the fingers (the paper's pivot) is found by setting it
-      # back on the tray (subtrees/check_grasp_square.yaml), and put back and picked again, once
+                   lift_m: 0.005}        # the grasp check's lift_m: the four 0.005s change together
+      # beyond the paper: a pulley not in the fingers, or tilted in them after the pick (as the
+      # paper's pivoted), is found by its grip width and by setting it back on the tray
+      # (subtrees/check_grasp_square.yaml), and put back and picked again, once
       - fallback:
           name: grasp
           children:
