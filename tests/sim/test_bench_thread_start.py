@@ -173,9 +173,10 @@ def test_a_nut_released_off_centre_hangs_cocked_on_the_lead_in_inside_the_counte
     # 0.2 mm inside: within ~0.2 mm of e* the landing decides (measured with d_a 13.0 mm: at
     # e* - 0.1 mm it fell; with 12.8 mm, at e* - 0.1 mm it fell and at e* it hung)
     off, height, tilt, engaged = _released_off_centre(e_hang_m(d_a_m) - 0.0002, direction_deg, 5.0, d_a_m)
-    # on the lead-in, not caught (nothing turns it). How it hangs is the landing's: measured 0.01-0.9
-    # mm off the axis and 0.2-16 deg cocked, most outside the thread's 0.4 mm / 2 deg window
-    # (docs/bench-tests.md), so it needs squaring before a turn can catch it
+    # on the lead-in, not caught (nothing turns it). How it hangs is the landing's: in these cases
+    # 0.01-0.65 mm off the axis and 0.2-11.3 deg cocked (0.01-0.9 mm, 0.2-16 deg over the wider
+    # sweeps of docs/bench-tests.md), most outside the thread's 0.4 mm / 2 deg window, so it needs
+    # squaring before a turn can catch it
     assert off < 1.5e-3 and height > -3e-3, f"fell: {off * 1e3:.2f} mm off, {height * 1e3:.2f} mm, {tilt:.1f} deg"
     assert not engaged
 
