@@ -261,8 +261,9 @@ class _Knock:
 @pytest.fixture(scope="module")
 def tilted_pulley(repo_root):
     """The robust pulley knocked in the fingers as the pick lifts it (0.1 Nm for 0.1 s,
-    development seed 790101): tilted about 20 deg. Without the grasp check the same knock ended
-    with the pulley upside down on the shaft (0.1 Nm) or on the plate (0.07 Nm, 13.6 deg)."""
+    development seed 790101): tilted about 20 deg. Without the grasp check, this knock ended with
+    the pulley upside down and seated on the shaft (assembled by the predicate since 4df4abe), and
+    a knock of 0.07 Nm for 0.03 s (13.6 deg) with the pulley dropped and the re-pick failing."""
     knock = _Knock("pulley_robust/pick", 0.1, 0.1)
     trial = run_trial(repo_root / "trees" / "robust" / "pulley.yaml", "sim", seed=790101, observers=[knock])
     return trial.result, knock
