@@ -470,7 +470,12 @@ def add_finger_pairs(spec: mujoco.MjSpec, info: BoardInfo,
         for name in info.part_bodies:
             # the pads meet a part's outside only (the nut: its prism, not its bore ring)
             made += add_group(f"finger_{name}", [pad], geoms.get(f"{name}_outer", geoms.get(name, [])))
-        made += add_group("finger_plate", [pad], geoms.get("plate_top", []) + geoms.get("washer", []))
+        # and the hole's wall (acetal, as the plate): the wall collides on bit 2 only, which the
+        # pads lack, so until 2026-12-24 the fingers went through it and the bearing's probe met
+        # the plate's corner tiles behind it, 1-2 mm farther out and at a span that ignored the
+        # drawn hole (docs/trees.md "Bearing: the probe touches the hole's wall")
+        made += add_group("finger_plate", [pad], geoms.get("plate_top", []) + geoms.get("washer", [])
+                          + geoms.get("hole_wall", []))
     return made
 
 

@@ -59,12 +59,13 @@ root:
       # walls touched at 20 mm/s: the tree assembled 94/100 with the probe at 10 mm/s (e1af40c,
       # fresh seeds 750000-750099) and 94/100 at 5 mm/s (c1e19ed, 760000-760099), and at 20 mm/s
       # the midpoints of 20 development seeds moved by at most 0.017 mm from 10 mm/s (the
-      # stop distance is the same at both walls); the second wall, 9.4 mm from the first less
-      # the 2 mm back off it, after a 5.5 mm lead at 50 mm/s; the moves down into the hole at
+      # stop distance is the same at both walls); the second wall, 6.1-6.3 mm from the first less
+      # the 2 mm back off it, after a 2 mm lead at 50 mm/s (5.5 mm until the fingers met the wall,
+      # 2026-12-24, when it was 9.4 mm from the first); the moves down into the hole at
       # 50 mm/s; empty fingers at the 2F-85's top speed, 0.15 m/s; free moves at 0.25 m/s
       # (docs/trees.md, "Bearing: faster where nothing touches", "Bearing: under the paper's 20 s")
-      # a probe that fails (a finger met the plate on the way down: the hole is more than 4.7 mm
-      # from where the camera put it; or no wall within reach, or walls too far apart) is tried
+      # a probe that fails (a finger met the plate or the hole's edge on the way down: the hole is
+      # about 3 mm or more from where the camera put it; or no wall within reach, or walls too far apart) is tried
       # once more after a fresh look from the hole view, within 40 s of HAL time; a second
       # failure fails the tree before the bearing is picked (docs/verification.md, "Recovery")
       # the fingers set for the probe while the arm moves over the hole
@@ -79,7 +80,7 @@ root:
             - probe_hole_x: {name: probe_hole, hole_pose: "{hole_pose}", probe_speed_mps: 0.02, finger_speed_mps: 0.15,
                             move_speed_mps: 0.25, out_speed_mps: 0.25, above_m: 0.022, settle_s: 0.15,
                             down_speed_mps: 0.05, deeper_speed_mps: 0.05, off_speed_mps: 0.05, out_accel_mps2: 1.2,
-                            across_lead_m: 0.0055}
+                            across_lead_m: 0.002}
             - timeout:
                 name: relocate_hole
                 duration_s: 40.0
@@ -95,7 +96,7 @@ root:
                       - probe_hole_x: {name: probe_again, hole_pose: "{hole_pose}", probe_speed_mps: 0.02,
                                       finger_speed_mps: 0.15, move_speed_mps: 0.25, out_speed_mps: 0.25, above_m: 0.022, settle_s: 0.15,
                                       down_speed_mps: 0.05, deeper_speed_mps: 0.05, off_speed_mps: 0.05, out_accel_mps2: 1.2,
-                                      across_lead_m: 0.0055}
+                                      across_lead_m: 0.002}
       # the fingers opened fully (as they were for every look before) while the arm moves
       - parallel:
           name: to_bearing_view

@@ -18,14 +18,15 @@ subtree: probe_hole_x
 ports:
   hole_pose: Pose            # the located hole (centre at the plate top)
   finger_sep_m: 0.010        # fingers this far apart: on the simulated cell the two walls of the bearing's hole
-                             # are then met 9.4 mm apart (measured, 60 development trials), 4.7 mm either
-                             # side of the centre
+                             # are then met 6.1-6.3 mm apart (the corners of the fingers' flat faces on the
+                             # round wall; measured, 20 development trials, since the fingers meet the wall:
+                             # before 2026-12-24 they went through it, 9.4 mm), about 3.1 mm either side
   tip_depth_m: 0.004         # the finger tips this far below the plate top (they sit 12 mm below the TCP)
   tips_below_tcp_m: 0.012    # cell.yaml gripper pad_half_m z: the TCP is between the pad centres
-  reach_m: 0.012             # longest travel to the first wall (4.7 mm plus the camera's 2.4 mm, plus margin)
+  reach_m: 0.012             # longest travel to the first wall (3.1 mm plus the camera's 2.4 mm, plus margin)
   across_max_m: 0.03         # longest travel on to the other wall, and the most the two touches may lie apart
-                             # (for the bearing's hole and these fingers they lie 9.4 mm apart, so the travel
-                             # after the 2 mm back off the first is 7.4 mm)
+                             # (for the bearing's hole and these fingers they lie 6.1-6.3 mm apart, so the
+                             # travel after the 2 mm back off the first is 4.1-4.3 mm)
   wall_n: 2.0                # a wall when |Fx| exceeds this
   probe_speed_mps: 0.005     # slow: the guard stops within 0.01 mm
   settle_s: 0.3
@@ -53,7 +54,7 @@ root:
       - MoveAbs: {name: above, pose: "{hole_pose}", offset_z_m: "{above_m}", speed_mps: "{move_speed_mps}"}
       - BiasWrench: {name: bias_down, settle_s: "{settle_s}"}
       # down into the hole, guarded: a finger that lands on the plate means the hole is not where
-      # the camera says (for the bearing's hole, more than 4.7 mm off); fail rather than press on the plate
+      # the camera says (for the bearing's hole, about 3 mm off); fail rather than press on the plate
       - until:
           name: into_hole
           on_trip: failure
