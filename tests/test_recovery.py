@@ -17,8 +17,9 @@ check's touches run at 10 mm/s (2026-12-24) seed 4 is not saved. With the probe 
 faster free moves and the first check's lower touch starts (2026-12-24, later) it saved seed 3 in
 57.4 s (the first check failing on its blocked approach to the flange); with the compliant
 bearing pads (d20e161) seed 4 was used; with the faster tree of 2026-12-24 (f449b37: views
-reordered, leads before the touches) seed 8, and since the regrasp reads flange b's height
-(touched first since f449b37) seed 1 (below)."""
+reordered, leads before the touches) seed 8, since the regrasp reads flange b's height
+(touched first since f449b37) seed 1, and since the fingers meet the hole's wall (e34e43f)
+seed 8 again (below)."""
 
 import pytest
 
@@ -39,9 +40,11 @@ def jammed_seed(repo_root):
     # 4 did. With the faster tree of 2026-12-24 (f449b37, docs/trees.md "Bearing: under the
     # paper's 20 s") of seeds 1 and 3-8 only 8 recovered; with the regrasp at the height of
     # flange b, which the check now touches first (the same day), only 1 does (8 and 6 end 8 and
-    # 10 mm up, 3, 4, 5 and 7 stop rocking at the 4 Nm guard). Which forced seeds recover moves
-    # with every change to the cell or the tree; the rate is the campaigns' (README)
-    return _forced(repo_root, "bearing", 1, off)
+    # 10 mm up, 3, 4, 5 and 7 stop rocking at the 4 Nm guard). With the fingers meeting the hole's
+    # wall (e34e43f) of seeds 1 and 3-9 only 8 does again (1, 3, 4, 5, 7 and 9 stop rocking at
+    # 4 Nm; 6 ends in the safety layer's 6 Nm stop during the rocking). Which forced seeds
+    # recover moves with every change to the cell or the tree; the rate is the campaigns' (README)
+    return _forced(repo_root, "bearing", 8, off)
 
 
 @pytest.fixture(scope="module")
