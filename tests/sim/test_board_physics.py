@@ -204,6 +204,30 @@ def test_finger_pairs_are_made_when_the_pads_exist_and_skipped_otherwise():
     spec.compile()
 
 
+def test_the_fingers_meet_the_holes_wall():
+    """The hole's wall boxes collide on bit 2 only (sim/board.py), which the finger pads and
+    faces lack, so the fingers meet the wall only through explicit pairs. Until 2026-12-24 there
+    were none, and the bearing's probe went through the wall to the plate's corner tiles behind
+    it (docs/trees.md, "Bearing: the probe touches the hole's wall")."""
+    from sim.hal import SimHAL
+    from sim.hand import FINGER_FACE_GEOMS, FINGER_PAD_GEOMS
+
+    hal = SimHAL("bearing", 0)     # the cell's own hand: tapered tips with pads and flat faces
+    m, info = hal.scene.model, hal.scene.board_info
+    walls = {mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in info.geom_names["hole_wall"]}
+    assert len(walls) >= 64 and -1 not in walls
+    assert set(FINGER_PAD_GEOMS + FINGER_FACE_GEOMS) <= set(info.finger_geoms)
+    for finger in FINGER_PAD_GEOMS + FINGER_FACE_GEOMS:
+        f = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, finger)
+        # no dynamic contact between them ...
+        assert not (m.geom_contype[f] & m.geom_conaffinity[min(walls)]) and not (m.geom_contype[min(walls)] & m.geom_conaffinity[f])
+        # ... so every wall geom needs a pair with every pad and face
+        paired = {int(m.pair_geom2[i]) for i in range(m.npair) if int(m.pair_geom1[i]) == f}
+        paired |= {int(m.pair_geom1[i]) for i in range(m.npair) if int(m.pair_geom2[i]) == f}
+        assert walls <= paired, (finger, len(walls - paired))
+    hal.close()
+
+
 def test_pulley_friction_variant_is_selectable_and_checked():
     dry = Scene("pulley", variant="dry")
     lub = Scene("pulley", variant="lubricated")
