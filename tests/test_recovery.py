@@ -283,3 +283,114 @@ def test_robust_pulley_finds_a_pulley_tilted_in_the_fingers_puts_it_back_and_pic
                  "put_back_and_pick_again/pick_again", "check_grasp_again/square"):
         assert _events(result, node, "SUCCESS"), (node, result.message)
     _assembled(result)
+
+
+class _Tilt:
+    """The injected failure of a grasp, as a pose: at the first tick of ``node`` the held part is
+    turned by ``deg`` about lab X (the fingers' closing axis) through the middle of its finger
+    contacts, so the pads stay on it, and left at rest there; the physics goes on from that state.
+    A knock does this on the pulley (above); on the 0.16 kg bearing and the 17 g nut a knock that
+    turns the part in the fingers at all spins it (0.3 Nm for 0.1 s made the simulation
+    unstable on the nut), so the tilt is set directly. Reaches into the simulator, as only a test
+    may. Works on a free joint (the bearing) and on the nut's six scalar joints."""
+
+    def __init__(self, part: str, node: str, deg: float):
+        self.part, self.node, self.deg = part, node, deg
+        self.tilt_deg = None
+
+    def observe(self, ex):
+        import math
+
+        import mujoco
+        import numpy as np
+
+        running = ex.running_node()
+        if self.tilt_deg is not None or running is None or ex.path_of(running) != self.node:
+            return
+        scene = getattr(ex.hal, "inner", ex.hal).scene
+        m, d = scene.model, scene.data
+        bid = m.body(self.part).id
+        pts = [c.pos.copy() for c in d.contact[:d.ncon]
+               if bid in (m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2])
+               and any("finger" in m.body(m.geom_bodyid[g]).name for g in (c.geom1, c.geom2))]
+        assert pts, f"{self.part} is not touching a finger at {self.node}"
+        p = np.mean(pts, axis=0)
+        a = math.radians(self.deg)
+        R = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a)], [0.0, math.sin(a), math.cos(a)]])
+        pos_t, mat_t = p + R @ (d.xpos[bid] - p), R @ d.xmat[bid].reshape(3, 3)
+        j0, nj = m.body_jntadr[bid], m.body_jntnum[bid]
+        qadr = np.array([m.jnt_qposadr[j] for j in range(j0, j0 + nj)])
+        for _ in range(20):  # Newton on the joints until the body has the target pose
+            mujoco.mj_kinematics(m, d)
+            q = np.zeros(4)
+            mujoco.mju_mat2Quat(q, (mat_t @ d.xmat[bid].reshape(3, 3).T).flatten())
+            w = np.zeros(3)
+            mujoco.mju_quat2Vel(w, q, 1.0)
+            err = np.concatenate([pos_t - d.xpos[bid], w])
+            if np.linalg.norm(err) < 1e-10:
+                break
+            if nj == 1:  # a free joint: position and orientation directly
+                d.qpos[qadr[0]:qadr[0] + 3] += err[:3]
+                mujoco.mju_mat2Quat(q, mat_t.flatten())
+                d.qpos[qadr[0] + 3:qadr[0] + 7] = q
+                continue
+            J = np.zeros((6, nj))
+            for k, qi in enumerate(qadr):
+                d.qpos[qi] += 1e-6
+                mujoco.mj_kinematics(m, d)
+                d.qpos[qi] -= 1e-6
+                q2 = np.zeros(4)
+                mujoco.mju_mat2Quat(q2, (mat_t @ d.xmat[bid].reshape(3, 3).T).flatten())
+                w2 = np.zeros(3)
+                mujoco.mju_quat2Vel(w2, q2, 1.0)
+                J[:, k] = (err - np.concatenate([pos_t - d.xpos[bid], w2])) / 1e-6
+            d.qpos[qadr] += np.linalg.lstsq(J, err, rcond=None)[0]
+        for j in range(j0, j0 + nj):
+            n = 6 if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE else 1
+            d.qvel[m.jnt_dofadr[j]:m.jnt_dofadr[j] + n] = 0.0
+        mujoco.mj_forward(m, d)
+        self.tilt_deg = math.degrees(math.acos(min(1.0, abs(float(d.xmat[bid][8])))))
+
+
+@pytest.fixture(scope="module")
+def tilted_bearing(repo_root):
+    """The robust bearing turned 8 deg in the fingers right after the pick lifted it
+    (development seed 790300). Without the grasp check (the tree of 6cea5f0), the same bearing
+    turned 8 deg before the insertion ended jammed, the jam recovery failing (so did 15 deg;
+    2 and 4 deg were saved by the recovery and by the tamps)."""
+    tilt = _Tilt("bearing", "bearing_robust/grasp/check_grasp/bias", 8.0)
+    trial = run_trial(repo_root / "trees" / "robust" / "bearing.yaml", "sim", seed=790300, observers=[tilt])
+    return trial.result, tilt
+
+
+def test_robust_bearing_finds_a_bearing_tilted_in_the_fingers_puts_it_back_and_picks_it_again(tilted_bearing):
+    result, tilt = tilted_bearing
+    assert tilt.tilt_deg is not None and tilt.tilt_deg > 7.5, tilt.tilt_deg
+    failed = _events(result, "grasp/check_grasp/square", "FAILURE")
+    assert failed and "outside" in failed[0]["feedback"], result.message
+    for node in ("put_back_and_pick_again/put_back", "put_back_and_pick_again/locate_bearing_again",
+                 "put_back_and_pick_again/pick_again", "check_grasp_again/square"):
+        assert _events(result, node, "SUCCESS"), (node, result.message)
+    _assembled(result)
+
+
+@pytest.fixture(scope="module")
+def tilted_nut(repo_root):
+    """The robust nut turned 10 deg in the fingers right after the pick (development seed
+    790200). The tree has no grasp check for the nut: it releases the nut on the stud's lead-in
+    and the Thread grips it again, which squares it. 4 and 10 deg were assembled this way; at
+    20 deg the nut hung 11 deg cocked on the lead-in, the first Thread's grip knocked it off, and
+    the dropped-nut search found, threaded and assembled it; at 35 deg it fell off at the release
+    and the search threaded it but stopped 3.9 mm short (jammed; docs/verification.md,
+    "Recovery")."""
+    tilt = _Tilt("nut", "nut_robust/insert/above", 10.0)
+    trial = run_trial(repo_root / "trees" / "robust" / "nut.yaml", "sim", seed=790200, observers=[tilt])
+    return trial.result, tilt
+
+
+def test_robust_nut_tilted_in_the_fingers_is_squared_by_the_threads_grip_and_assembled(tilted_nut):
+    result, tilt = tilted_nut
+    assert tilt.tilt_deg is not None and tilt.tilt_deg > 9.5, tilt.tilt_deg
+    # nothing fell: the first Thread took the nut, no re-pick
+    assert not [e for e in result.events if "thread_or_repick/repick" in e["node"] and e.get("status") == "RUNNING"]
+    _assembled(result)

@@ -44,7 +44,8 @@
 # Tolerances are choices, documented in docs/verification.md; none was tuned on reported seeds.
 tree: bearing_robust
 task: bearing
-include: [subtrees/probe_hole_x.yaml, subtrees/check_bearing_seat.yaml, subtrees/insert_bearing_straight.yaml]
+include: [subtrees/probe_hole_x.yaml, subtrees/check_bearing_seat.yaml, subtrees/insert_bearing_straight.yaml,
+          subtrees/check_grasp_square.yaml]
 root:
   sequence:
     name: bearing
@@ -119,7 +120,48 @@ root:
             - SetGripperOpen: {name: pick_fingers, width_m: 0.070, speed_mps: 0.15}
             - MoveAbs: {name: over_bearing, pose: "{bearing_pose}", offset_z_m: 0.05}
       - Pickpart: {name: pick, pose: "{bearing_pose}", diameter_m: 0.050, pick_depth_m: -0.006, speed_mps: 0.25,
-                   descend_speed_mps: 0.25, accel_mps2: 1.2}
+                   descend_speed_mps: 0.25, accel_mps2: 1.2,
+                   lift_m: 0.003}        # the grasp check's lift_m: the four 0.003s change together
+      # beyond the paper (issue #10, "part tilted in the grasp"): the bearing in the fingers and
+      # held square, by its grip width and by setting it back on the tray
+      # (subtrees/check_grasp_square.yaml); a bearing tilted 8 deg or more in the fingers ends
+      # jammed, whatever the tamps and the jam recovery do (docs/verification.md, "Recovery").
+      # Not square: put back, looked at again, picked and checked again, once. Lifted 3 mm, set
+      # back down at 20 mm/s; square within 0.5 mm, 1.6 deg on the housing's 18 mm radius (the
+      # housing's rim is what meets the tray). 0.3 s of settling before the bias: at 0.15 s the
+      # touch tripped on the 3 mm lift's ringing in 3 of 20 development trials (790300-790319;
+      # none at 0.3 s). Cost about 0.6 s a trial (docs/verification.md, "Recovery")
+      - fallback:
+          name: grasp
+          children:
+            - check_grasp_square: {name: check_grasp, lift_m: 0.003, min_width_m: 0.047, max_width_m: 0.052,
+                                   tolerance_m: 0.0005, travel_m: 0.006, touch_speed_mps: 0.02, settle_s: 0.3,
+                                   up_speed_mps: 0.25, up_accel_mps2: 1.2}
+            - timeout:
+                name: regrasp
+                duration_s: 30         # open, view, look, pick and check: ~8 s
+                child:
+                  sequence:
+                    name: put_back_and_pick_again
+                    children:
+                      - OpenGripper: {name: put_back, speed_mps: 0.15}   # it stands on the tray: let it settle there
+                      - MoveRel: {name: clear, axis: z, distance_m: 0.05, speed_mps: 0.25}
+                      - MoveAbs: {name: to_bearing_view_again, pose: "{bearing_view}"}
+                      - CircleLocator: {name: locate_bearing_again, diameter_m: 0.050, distance_m: "{bearing_view_distance_m}",
+                                        pose: "{bearing_pose}"}
+                      - parallel:
+                          name: to_bearing_again
+                          children:
+                            - SetGripperOpen: {name: pick_fingers_again, width_m: 0.070, speed_mps: 0.15}
+                            - MoveAbs: {name: over_bearing_again, pose: "{bearing_pose}", offset_z_m: 0.05}
+                      - Pickpart: {name: pick_again, pose: "{bearing_pose}", diameter_m: 0.050, pick_depth_m: -0.006,
+                                   speed_mps: 0.25, descend_speed_mps: 0.25, accel_mps2: 1.2, lift_m: 0.003}
+                      - check_grasp_square: {name: check_grasp_again, lift_m: 0.003, min_width_m: 0.047, max_width_m: 0.052,
+                                             tolerance_m: 0.0005, travel_m: 0.006, touch_speed_mps: 0.02, settle_s: 0.3,
+                                             up_speed_mps: 0.25, up_accel_mps2: 1.2}
+            - force_failure:
+                name: let_go_of_tilted
+                child: {OpenGripper: {name: release_tilted}}
       - fallback:
           name: assemble
           children:

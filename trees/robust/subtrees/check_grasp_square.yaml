@@ -22,6 +22,7 @@ ports:
   f_touch_n: 1.0             # F_t
   up_m: 0.05                 # lift after a square grasp
   up_speed_mps: 0.1
+  up_accel_mps2: 0.5         # MoveRel's default
 root:
   sequence:
     name: check_grasp
@@ -37,4 +38,4 @@ root:
       - MeasureTcp: {name: at_tray, pose: "{/grasp_touch}"}
       - HeightAbove: {name: square, pose: "{/lifted_tcp}", reference: "{/grasp_touch}",
                       expected_m: "{lift_m}", tolerance_m: "{tolerance_m}"}
-      - MoveRel: {name: up, axis: z, distance_m: "{up_m}", speed_mps: "{up_speed_mps}"}
+      - MoveRel: {name: up, axis: z, distance_m: "{up_m}", speed_mps: "{up_speed_mps}", accel_mps2: "{up_accel_mps2}"}
