@@ -42,7 +42,9 @@ def jammed_seed(repo_root):
     # flange b, which the check now touches first (the same day), only 1 does (8 and 6 end 8 and
     # 10 mm up, 3, 4, 5 and 7 stop rocking at the 4 Nm guard). With the fingers meeting the hole's
     # wall (e34e43f) of seeds 1 and 3-9 only 8 does again (1, 3, 4, 5, 7 and 9 stop rocking at
-    # 4 Nm; 6 ends in the safety layer's 6 Nm stop during the rocking). Which forced seeds
+    # 4 Nm; 6 ends in the safety layer's 6 Nm stop during the rocking). With the grasp check
+    # after the pick (852a250) 7 and 8 recover, 3, 5 and 6 stop at 4 Nm, and 1, 4 and 9 are
+    # 11-17 mm up after the recovery. Which forced seeds
     # recover moves with every change to the cell or the tree; the rate is the campaigns' (README)
     return _forced(repo_root, "bearing", 8, off)
 
