@@ -6,6 +6,10 @@
 #             chamfers capture, and it is what sent the paper's tilt-in off the hole (docs/trees.md,
 #             "Bearing: why the tilt-in missed"). Along Y the camera's error cancels (the part is
 #             grasped off by it and the hole located off by it).
+#   grasp   - after the pick, the bearing in the fingers (their width) and held square: lifted
+#             3 mm and set back on the tray, it must meet it 3 mm lower, within 0.5 mm
+#             (subtrees/check_grasp_square.yaml); if not, put back, looked at, picked and checked
+#             again, once (since 852a250; docs/verification.md, "Recovery").
 #   insert  - straight down over the probed centre: touch (2 N), settle and bias, push to 20 N.
 #             Grasped with the finger tips level with the flange's lower face, the descent
 #             takes the bearing to within about 0.7 mm of its seat before the tips meet the
