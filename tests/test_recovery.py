@@ -311,10 +311,12 @@ class _Tilt:
             return
         scene = getattr(ex.hal, "inner", ex.hal).scene
         m, d = scene.model, scene.data
+        from sim.hand import FINGER_FACE_GEOMS, FINGER_PAD_GEOMS
+
         bid = m.body(self.part).id
+        fingers = {m.geom(name).id for name in FINGER_PAD_GEOMS + FINGER_FACE_GEOMS}
         pts = [c.pos.copy() for c in d.contact[:d.ncon]
-               if bid in (m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2])
-               and any("finger" in m.body(m.geom_bodyid[g]).name for g in (c.geom1, c.geom2))]
+               if bid in (m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]) and {c.geom1, c.geom2} & fingers]
         assert pts, f"{self.part} is not touching a finger at {self.node}"
         p = np.mean(pts, axis=0)
         a = math.radians(self.deg)
@@ -322,6 +324,8 @@ class _Tilt:
         pos_t, mat_t = p + R @ (d.xpos[bid] - p), R @ d.xmat[bid].reshape(3, 3)
         j0, nj = m.body_jntadr[bid], m.body_jntnum[bid]
         qadr = np.array([m.jnt_qposadr[j] for j in range(j0, j0 + nj)])
+        free = nj == 1 and m.jnt_type[j0] == mujoco.mjtJoint.mjJNT_FREE
+        assert free or all(m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE for j in range(j0, j0 + nj))
         for _ in range(20):  # Newton on the joints until the body has the target pose
             mujoco.mj_kinematics(m, d)
             q = np.zeros(4)
@@ -331,7 +335,7 @@ class _Tilt:
             err = np.concatenate([pos_t - d.xpos[bid], w])
             if np.linalg.norm(err) < 1e-10:
                 break
-            if nj == 1:  # a free joint: position and orientation directly
+            if free:  # position and orientation directly
                 d.qpos[qadr[0]:qadr[0] + 3] += err[:3]
                 mujoco.mju_mat2Quat(q, mat_t.flatten())
                 d.qpos[qadr[0] + 3:qadr[0] + 7] = q
@@ -347,6 +351,8 @@ class _Tilt:
                 mujoco.mju_quat2Vel(w2, q2, 1.0)
                 J[:, k] = (err - np.concatenate([pos_t - d.xpos[bid], w2])) / 1e-6
             d.qpos[qadr] += np.linalg.lstsq(J, err, rcond=None)[0]
+        else:
+            raise AssertionError(f"could not set the {self.part}'s tilted pose: error {np.linalg.norm(err):.2e}")
         for j in range(j0, j0 + nj):
             n = 6 if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE else 1
             d.qvel[m.jnt_dofadr[j]:m.jnt_dofadr[j] + n] = 0.0
@@ -393,6 +399,8 @@ def tilted_nut(repo_root):
 def test_robust_nut_tilted_in_the_fingers_is_squared_by_the_threads_grip_and_assembled(tilted_nut):
     result, tilt = tilted_nut
     assert tilt.tilt_deg is not None and tilt.tilt_deg > 9.5, tilt.tilt_deg
-    # nothing fell: the first Thread took the nut, no re-pick
-    assert not [e for e in result.events if "thread_or_repick/repick" in e["node"] and e.get("status") == "RUNNING"]
+    # nothing fell: the first Thread took the nut and threaded it, no re-seat and no re-pick
+    assert _events(result, "thread_or_repick/first_attempt", "SUCCESS"), result.message
+    assert not [e for e in result.events if ("thread_or_repick/repick" in e["node"] or "thread_or_repick/reseat" in e["node"])
+                and e.get("status") == "RUNNING"]
     _assembled(result)

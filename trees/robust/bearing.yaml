@@ -7,7 +7,8 @@
 #             "Bearing: why the tilt-in missed"). Along Y the camera's error cancels (the part is
 #             grasped off by it and the hole located off by it).
 #   grasp   - after the pick, the bearing in the fingers (their width) and held square: lifted
-#             3 mm and set back on the tray, it must meet it 3 mm lower, within 0.5 mm
+#             3 mm and set back on the tray at 20 mm/s (0.3 s of settling before its bias), it
+#             must meet it 3 mm lower, within 0.5 mm (about 2 deg)
 #             (subtrees/check_grasp_square.yaml); if not, put back, looked at, picked and checked
 #             again, once (since 852a250; docs/verification.md, "Recovery").
 #   insert  - straight down over the probed centre: touch (2 N), settle and bias, push to 20 N.
@@ -128,11 +129,12 @@ root:
                    lift_m: 0.003}        # the grasp check's lift_m: the four 0.003s change together
       # beyond the paper (issue #10, "part tilted in the grasp"): the bearing in the fingers and
       # held square, by its grip width and by setting it back on the tray
-      # (subtrees/check_grasp_square.yaml); a bearing tilted 8 deg or more in the fingers ends
-      # jammed, whatever the tamps and the jam recovery do (docs/verification.md, "Recovery").
+      # (subtrees/check_grasp_square.yaml); on development seed 790300 a bearing turned 8 or
+      # 15 deg in the fingers ended jammed, whatever the tamps and the jam recovery did
+      # (docs/verification.md, "Recovery").
       # Not square: put back, looked at again, picked and checked again, once. Lifted 3 mm, set
-      # back down at 20 mm/s; square within 0.5 mm, 1.6 deg on the housing's 18 mm radius (the
-      # housing's rim is what meets the tray). 0.3 s of settling before the bias: at 0.15 s the
+      # back down at 20 mm/s; square within 0.5 mm: 1.6 deg on the housing's 18 mm radius by hand
+      # (its rim is what meets the tray), about 2 deg measured. 0.3 s of settling before the bias: at 0.15 s the
       # touch tripped on the 3 mm lift's ringing in 3 of 20 development trials (790300-790319;
       # none at 0.3 s). Cost about 0.6 s a trial (docs/verification.md, "Recovery")
       - fallback:
@@ -143,7 +145,7 @@ root:
                                    up_speed_mps: 0.25, up_accel_mps2: 1.2}
             - timeout:
                 name: regrasp
-                duration_s: 30         # open, view, look, pick and check: ~8 s
+                duration_s: 30         # open, view, look, pick and check: 4.3 s measured
                 child:
                   sequence:
                     name: put_back_and_pick_again
