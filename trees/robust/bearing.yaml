@@ -136,12 +136,15 @@ root:
       # back down at 20 mm/s; square within 0.5 mm: 1.6 deg on the housing's 18 mm radius by hand
       # (its rim is what meets the tray), about 2 deg measured. 0.3 s of settling before the bias: at 0.15 s the
       # touch tripped on the 3 mm lift's ringing in 3 of 20 development trials (790300-790319;
-      # none at 0.3 s). Cost about 0.6 s a trial (docs/verification.md, "Recovery")
+      # none at 0.3 s). Touch at 2 N (the bearing's F_touch; the subtree's 1 N is the pulley's):
+      # the touch's own start presses 0.8 N on the wrist (the 1.6 kg below it at 0.5 m/s^2; median
+      # of 300 trials, up to 1.0 N), and at 1 N 3 of those 300 (852a250) tripped before the
+      # tray. Cost about 0.6 s a trial (docs/verification.md, "Recovery")
       - fallback:
           name: grasp
           children:
             - check_grasp_square: {name: check_grasp, lift_m: 0.003, min_width_m: 0.047, max_width_m: 0.052,
-                                   tolerance_m: 0.0005, travel_m: 0.006, touch_speed_mps: 0.02, settle_s: 0.3,
+                                   tolerance_m: 0.0005, travel_m: 0.006, touch_speed_mps: 0.02, settle_s: 0.3, f_touch_n: 2.0,
                                    up_speed_mps: 0.25, up_accel_mps2: 1.2}
             - timeout:
                 name: regrasp
@@ -163,7 +166,7 @@ root:
                       - Pickpart: {name: pick_again, pose: "{bearing_pose}", diameter_m: 0.050, pick_depth_m: -0.006,
                                    speed_mps: 0.25, descend_speed_mps: 0.25, accel_mps2: 1.2, lift_m: 0.003}
                       - check_grasp_square: {name: check_grasp_again, lift_m: 0.003, min_width_m: 0.047, max_width_m: 0.052,
-                                             tolerance_m: 0.0005, travel_m: 0.006, touch_speed_mps: 0.02, settle_s: 0.3,
+                                             tolerance_m: 0.0005, travel_m: 0.006, touch_speed_mps: 0.02, settle_s: 0.3, f_touch_n: 2.0,
                                              up_speed_mps: 0.25, up_accel_mps2: 1.2}
             - force_failure:
                 name: let_go_of_tilted
