@@ -137,9 +137,9 @@ root:
       # (its rim is what meets the tray), about 2 deg measured. 0.3 s of settling before the bias: at 0.15 s the
       # touch tripped on the 3 mm lift's ringing in 3 of 20 development trials (790300-790319;
       # none at 0.3 s). Touch at 2 N (the bearing's F_touch; the subtree's 1 N is the pulley's):
-      # the touch's own start presses 0.8 N on the wrist (the 1.6 kg below it at 0.5 m/s^2; median
-      # of 300 trials, up to 1.0 N), and at 1 N 3 of those 300 (852a250) tripped before the
-      # tray. Cost about 0.6 s a trial (docs/verification.md, "Recovery")
+      # the touch's own start reads 0.8 N on the wrist (median of 300 trials, up to 1.0 N: the
+      # 0.86 kg below the sensor started at 0.5 m/s^2 on the soft wrist rings to twice its m a),
+      # and at 1 N 3 of those 300 (852a250) tripped before the tray. Cost about 0.6 s a trial (docs/verification.md, "Recovery")
       - fallback:
           name: grasp
           children:
