@@ -19,7 +19,10 @@ ports:
   travel_m: 0.010            # longest descent to the tray (twice the lift)
   touch_speed_mps: 0.01      # guarded moves (authors' code: 0.01 m/s)
   settle_s: 0.15             # before the bias (benchmarks/bias_settle.py)
-  f_touch_n: 1.0             # F_t
+  f_touch_n: 2.0             # the touch's start alone reads up to 1.0 N on the soft wrist (the
+                             #   hand accelerated at 0.5 m/s^2 rings): at 1 N, 3 of 300 bearing
+                             #   checks tripped before the tray (852a250); the pulley's 100 came
+                             #   within 0.02 N (0228a4a). 2 N since 2026-12-24
   up_m: 0.05                 # lift after a square grasp
   up_speed_mps: 0.1
   up_accel_mps2: 0.5         # MoveRel's default
