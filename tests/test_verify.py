@@ -393,7 +393,7 @@ root:
 
 
 @pytest.mark.parametrize("held_m, meets_below_m, passes", [
-    (0.0312, 0.005, True),     # held square: the tray 5 mm below the lift (+ the 0.5 mm spring at 1 N)
+    (0.0312, 0.005, True),     # held square: the tray 5 mm below the lift (+ the 0.5 mm spring at 2 N)
     (0.0312, 0.0025, False),   # tilted: its rim meets the tray 2.5 mm sooner
     (None, 0.005, False),      # nothing in the fingers: they shut
 ])
@@ -406,7 +406,7 @@ def test_grasp_check_passes_a_square_grasp_and_fails_a_tilted_one_or_empty_finge
 
     check = Path(__file__).resolve().parents[1] / "trees" / "robust" / "subtrees" / "check_grasp_square.yaml"
     hal = ScriptedHAL(start=Pose([0.45, -0.2, 0.300], DOWN),
-                      wrench_fn=spring_surface(z_surface=0.300 - meets_below_m, stiffness_npm=2000.0))
+                      wrench_fn=spring_surface(z_surface=0.300 - meets_below_m, stiffness_npm=4000.0))
     hal.gripper.object_width = held_m
     result, ex, tree = run_yaml(write_tree(GRASP_CHECK.replace("CHECK", str(check))), hal)
     z_end = hal.arm.pose.position[2]
