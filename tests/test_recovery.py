@@ -19,7 +19,7 @@ faster free moves and the first check's lower touch starts (2026-12-24, later) i
 bearing pads (d20e161) seed 4 was used; with the faster tree of 2026-12-24 (f449b37: views
 reordered, leads before the touches) seed 8, since the regrasp reads flange b's height
 (touched first since f449b37) seed 1, and since the fingers meet the hole's wall (e34e43f)
-seed 8 again (below)."""
+seed 8 again, and since the grasp check touches the tray at 2 N (885608f) seed 14 (below)."""
 
 import pytest
 
@@ -43,10 +43,11 @@ def jammed_seed(repo_root):
     # 10 mm up, 3, 4, 5 and 7 stop rocking at the 4 Nm guard). With the fingers meeting the hole's
     # wall (e34e43f) of seeds 1 and 3-9 only 8 does again (1, 3, 4, 5, 7 and 9 stop rocking at
     # 4 Nm; 6 ends in the safety layer's 6 Nm stop during the rocking). With the grasp check
-    # after the pick (852a250) 7 and 8 recover, 3, 5 and 6 stop at 4 Nm, and 1, 4 and 9 are
-    # 11-17 mm up after the recovery. Which forced seeds
+    # after the pick (852a250) 7 and 8 recovered, 3, 5 and 6 stopped at 4 Nm, and 1, 4 and 9 were
+    # 11-17 mm up after the recovery; with its touch at 2 N (885608f) of seeds 1 and 3-25 only
+    # 14, 16 and 21 recover (11 stop rocking at 4 Nm, 10 end 9-18 mm up). Which forced seeds
     # recover moves with every change to the cell or the tree; the rate is the campaigns' (README)
-    return _forced(repo_root, "bearing", 8, off)
+    return _forced(repo_root, "bearing", 14, off)
 
 
 @pytest.fixture(scope="module")
