@@ -73,6 +73,17 @@ def _events(result, node_suffix, status):
     return [e for e in result.events if e["node"].endswith(node_suffix) and e.get("status") == status]
 
 
+def _put_back_picked_again_and_assembled(result, part):
+    """The grasp check failed (the part met the tray too early), the part was put back, looked
+    at, picked and found square, and the trial assembled."""
+    failed = _events(result, "grasp/check_grasp/square", "FAILURE")
+    assert failed and "outside" in failed[0]["feedback"], result.message
+    for node in ("put_back_and_pick_again/put_back", f"put_back_and_pick_again/locate_{part}_again",
+                 "put_back_and_pick_again/pick_again", "check_grasp_again/square"):
+        assert _events(result, node, "SUCCESS"), (node, result.message)
+    _assembled(result)
+
+
 def test_robust_bearing_finds_the_jam_and_never_reports_it_assembled(jammed_seed):
     result = jammed_seed
     # the first check fails: the bearing on the hole's edge stands high, so the guarded move down
@@ -280,12 +291,7 @@ def test_robust_pulley_finds_a_pulley_tilted_in_the_fingers_puts_it_back_and_pic
     assert knock.tilt_deg is not None and knock.tilt_deg > 10.0, knock.tilt_deg
     # set back on the tray, the tilted pulley's rim meets it millimetres above where a square
     # one would: the first check fails, the pulley is put back, looked at, picked and is square
-    failed = _events(result, "grasp/check_grasp/square", "FAILURE")
-    assert failed and "outside" in failed[0]["feedback"], result.message
-    for node in ("put_back_and_pick_again/put_back", "put_back_and_pick_again/locate_pulley_again",
-                 "put_back_and_pick_again/pick_again", "check_grasp_again/square"):
-        assert _events(result, node, "SUCCESS"), (node, result.message)
-    _assembled(result)
+    _put_back_picked_again_and_assembled(result, "pulley")
 
 
 class _Tilt:
@@ -361,26 +367,26 @@ class _Tilt:
         self.tilt_deg = math.degrees(math.acos(min(1.0, abs(float(d.xmat[bid][8])))))
 
 
+def _run_tilted(repo_root, task, node, deg, seed):
+    """The robust tree of ``task`` with its part turned ``deg`` in the fingers at ``node``."""
+    tilt = _Tilt(task, node, deg)
+    trial = run_trial(repo_root / "trees" / "robust" / f"{task}.yaml", "sim", seed=seed, observers=[tilt])
+    return trial.result, tilt
+
+
 @pytest.fixture(scope="module")
 def tilted_bearing(repo_root):
     """The robust bearing turned 8 deg in the fingers right after the pick lifted it
     (development seed 790300). Without the grasp check (the tree of 6cea5f0), the same bearing
     turned 8 deg before the insertion ended jammed, the jam recovery failing (so did 15 deg;
     2 and 4 deg were saved by the recovery and by the tamps)."""
-    tilt = _Tilt("bearing", "bearing_robust/grasp/check_grasp/bias", 8.0)
-    trial = run_trial(repo_root / "trees" / "robust" / "bearing.yaml", "sim", seed=790300, observers=[tilt])
-    return trial.result, tilt
+    return _run_tilted(repo_root, "bearing", "bearing_robust/grasp/check_grasp/bias", 8.0, seed=790300)
 
 
 def test_robust_bearing_finds_a_bearing_tilted_in_the_fingers_puts_it_back_and_picks_it_again(tilted_bearing):
     result, tilt = tilted_bearing
     assert tilt.tilt_deg is not None and tilt.tilt_deg > 7.5, tilt.tilt_deg
-    failed = _events(result, "grasp/check_grasp/square", "FAILURE")
-    assert failed and "outside" in failed[0]["feedback"], result.message
-    for node in ("put_back_and_pick_again/put_back", "put_back_and_pick_again/locate_bearing_again",
-                 "put_back_and_pick_again/pick_again", "check_grasp_again/square"):
-        assert _events(result, node, "SUCCESS"), (node, result.message)
-    _assembled(result)
+    _put_back_picked_again_and_assembled(result, "bearing")
 
 
 @pytest.fixture(scope="module")
@@ -392,9 +398,7 @@ def tilted_nut(repo_root):
     the dropped-nut search found, threaded and assembled it; at 35 deg it fell off at the release
     and the search threaded it but stopped 3.9 mm short (jammed; docs/verification.md,
     "Recovery")."""
-    tilt = _Tilt("nut", "nut_robust/insert/above", 10.0)
-    trial = run_trial(repo_root / "trees" / "robust" / "nut.yaml", "sim", seed=790200, observers=[tilt])
-    return trial.result, tilt
+    return _run_tilted(repo_root, "nut", "nut_robust/insert/above", 10.0, seed=790200)
 
 
 def test_robust_nut_tilted_in_the_fingers_is_squared_by_the_threads_grip_and_assembled(tilted_nut):
