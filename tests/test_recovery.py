@@ -21,9 +21,14 @@ reordered, leads before the touches) seed 8, since the regrasp reads flange b's 
 (touched first since f449b37) seed 1, and since the fingers meet the hole's wall (e34e43f)
 seed 8 again, and since the grasp check touches the tray at 2 N (885608f) seed 14 (below)."""
 
+import math
+
+import mujoco
+import numpy as np
 import pytest
 
 from bt_assembly.trial import run_trial
+from sim.hand import FINGER_FACE_GEOMS, FINGER_PAD_GEOMS
 
 pytestmark = pytest.mark.slow
 
@@ -261,8 +266,6 @@ class _Knock:
         self.tilt_deg = None
 
     def observe(self, ex):
-        import math
-
         d = getattr(ex.hal, "inner", ex.hal).scene.data
         body = d.body("pulley")
         running = ex.running_node()
@@ -308,63 +311,56 @@ class _Tilt:
         self.tilt_deg = None
 
     def observe(self, ex):
-        import math
-
-        import mujoco
-        import numpy as np
-
         running = ex.running_node()
         if self.tilt_deg is not None or running is None or ex.path_of(running) != self.node:
             return
         scene = getattr(ex.hal, "inner", ex.hal).scene
         m, d = scene.model, scene.data
-        from sim.hand import FINGER_FACE_GEOMS, FINGER_PAD_GEOMS
-
         bid = m.body(self.part).id
         fingers = {m.geom(name).id for name in FINGER_PAD_GEOMS + FINGER_FACE_GEOMS}
         pts = [c.pos.copy() for c in d.contact[:d.ncon]
                if bid in (m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]) and {c.geom1, c.geom2} & fingers]
         assert pts, f"{self.part} is not touching a finger at {self.node}"
         p = np.mean(pts, axis=0)
-        a = math.radians(self.deg)
-        R = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a)], [0.0, math.sin(a), math.cos(a)]])
-        pos_t, mat_t = p + R @ (d.xpos[bid] - p), R @ d.xmat[bid].reshape(3, 3)
+        turn, rot = np.zeros(4), np.zeros(9)
+        mujoco.mju_axisAngle2Quat(turn, np.array([1.0, 0.0, 0.0]), math.radians(self.deg))
+        mujoco.mju_quat2Mat(rot, turn)
+        pos_t = p + rot.reshape(3, 3) @ (d.xpos[bid] - p)
+        quat_t = np.zeros(4)
+        mujoco.mju_mulQuat(quat_t, turn, d.xquat[bid])
         j0, nj = m.body_jntadr[bid], m.body_jntnum[bid]
         qadr = np.array([m.jnt_qposadr[j] for j in range(j0, j0 + nj)])
-        free = nj == 1 and m.jnt_type[j0] == mujoco.mjtJoint.mjJNT_FREE
-        assert free or all(m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE for j in range(j0, j0 + nj))
-        for _ in range(20):  # Newton on the joints until the body has the target pose
-            mujoco.mj_kinematics(m, d)
-            q = np.zeros(4)
-            mujoco.mju_mat2Quat(q, (mat_t @ d.xmat[bid].reshape(3, 3).T).flatten())
-            w = np.zeros(3)
-            mujoco.mju_quat2Vel(w, q, 1.0)
-            err = np.concatenate([pos_t - d.xpos[bid], w])
-            if np.linalg.norm(err) < 1e-10:
-                break
-            if free:  # position and orientation directly
-                d.qpos[qadr[0]:qadr[0] + 3] += err[:3]
-                mujoco.mju_mat2Quat(q, mat_t.flatten())
-                d.qpos[qadr[0] + 3:qadr[0] + 7] = q
-                continue
-            J = np.zeros((6, nj))
-            for k, qi in enumerate(qadr):
-                d.qpos[qi] += 1e-6
+        if nj == 1 and m.jnt_type[j0] == mujoco.mjtJoint.mjJNT_FREE:  # the pose is the joint's
+            d.qpos[qadr[0]:qadr[0] + 3] += pos_t - d.xpos[bid]
+            d.qpos[qadr[0] + 3:qadr[0] + 7] = quat_t
+        else:  # scalar joints: Newton on them with MuJoCo's body Jacobian
+            assert all(m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE for j in range(j0, j0 + nj))
+            dofs = [m.jnt_dofadr[j] for j in range(j0, j0 + nj)]
+            jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+            for _ in range(20):
                 mujoco.mj_kinematics(m, d)
-                d.qpos[qi] -= 1e-6
-                q2 = np.zeros(4)
-                mujoco.mju_mat2Quat(q2, (mat_t @ d.xmat[bid].reshape(3, 3).T).flatten())
-                w2 = np.zeros(3)
-                mujoco.mju_quat2Vel(w2, q2, 1.0)
-                J[:, k] = (err - np.concatenate([pos_t - d.xpos[bid], w2])) / 1e-6
-            d.qpos[qadr] += np.linalg.lstsq(J, err, rcond=None)[0]
-        else:
-            raise AssertionError(f"could not set the {self.part}'s tilted pose: error {np.linalg.norm(err):.2e}")
+                mujoco.mj_comPos(m, d)
+                err = np.concatenate([pos_t - d.xpos[bid], _rotation_between(d.xquat[bid], quat_t)])
+                if np.linalg.norm(err) < 1e-10:
+                    break
+                mujoco.mj_jacBody(m, d, jacp, jacr, bid)
+                d.qpos[qadr] += np.linalg.lstsq(np.vstack([jacp, jacr])[:, dofs], err, rcond=None)[0]
+            else:
+                raise AssertionError(f"could not set the {self.part}'s tilted pose: error {np.linalg.norm(err):.2e}")
         for j in range(j0, j0 + nj):
             n = 6 if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE else 1
             d.qvel[m.jnt_dofadr[j]:m.jnt_dofadr[j] + n] = 0.0
         mujoco.mj_forward(m, d)
         self.tilt_deg = math.degrees(math.acos(min(1.0, abs(float(d.xmat[bid][8])))))
+
+
+def _rotation_between(quat_from, quat_to):
+    """The rotation vector (world frame) that turns ``quat_from`` into ``quat_to``."""
+    inv, q, v = np.zeros(4), np.zeros(4), np.zeros(3)
+    mujoco.mju_negQuat(inv, quat_from)
+    mujoco.mju_mulQuat(q, quat_to, inv)
+    mujoco.mju_quat2Vel(v, q if q[0] >= 0 else -q, 1.0)
+    return v
 
 
 def _run_tilted(repo_root, task, node, deg, seed):
