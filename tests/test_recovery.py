@@ -166,6 +166,74 @@ def test_robust_pulley_finds_a_dropped_pulley_picks_it_again_and_seats_it(droppe
 
 
 @pytest.fixture(scope="module")
+def bearing_beside_the_hole(repo_root):
+    """The robust bearing with its first insertion moved 75 mm beside the hole along -Y
+    (development seed 1): the bearing is pushed onto the plate at 20 N and released standing on
+    it, the checks find the plate where the flange should be, the tamps meet the plate, and the
+    jam recovery's regrasp is blocked on it."""
+    off = ["bearing_robust/assemble/straight_in/above.offset_m=0;-0.075;0"]
+    return _forced(repo_root, "bearing", 1, off)
+
+
+def _found_on_the_plate_picked_again_and_assembled(result):
+    located = _events(result, "find_and_reinsert/locate_dropped_bearing", "SUCCESS")
+    assert located and "mm from around_pose" in located[0]["feedback"], result.message
+    for node in ("find_and_reinsert/repick_bearing", "find_and_reinsert/straight_in_again"):
+        assert _events(result, node, "SUCCESS"), (node, result.message)
+    _assembled(result)
+
+
+def test_robust_bearing_finds_a_bearing_left_beside_the_hole_picks_it_again_and_seats_it(bearing_beside_the_hole):
+    result = bearing_beside_the_hole
+    for node in ("straight_in/seated/check/seated_a", "straight_in/seated/tamp_and_check/check_tamped/seated_a"):
+        failed = _events(result, node, "FAILURE")
+        assert failed and "height +0.00 mm" in failed[0]["feedback"].replace("-0.00", "+0.00"), (node, result.message)
+    assert _events(result, "assemble/recover_jam", "FAILURE"), result.message
+    _found_on_the_plate_picked_again_and_assembled(result)
+
+
+class _OpenFingers:
+    """The injected failure of a carry: the fingers open while the arm carries the bearing to the
+    hole, once the bearing is within ``within_m`` of the hole's axis, as a gripper that lost its
+    grip would (its command reaches the simulated gripper, not through the tree). Reaches into the
+    simulator, as only a test may."""
+
+    def __init__(self, node: str, within_m: float):
+        self.node, self.within_m = node, within_m
+        self.dropped_at = None
+
+    def observe(self, ex):
+        running = ex.running_node()
+        if self.dropped_at is not None or running is None or ex.path_of(running) != self.node:
+            return
+        hal = getattr(ex.hal, "inner", ex.hal)
+        d = hal.scene.data
+        at = d.body("bearing").xpos.copy()
+        if math.hypot(*(at[:2] - d.site("hole_top").xpos[:2])) < self.within_m:
+            hal.gripper.move_to(hal.gripper.max_width_m(), 0.15)
+            self.dropped_at = at
+
+
+@pytest.fixture(scope="module")
+def bearing_dropped_on_the_way(repo_root):
+    """The robust bearing let go 50 mm short of the hole on the way to it (development seed 1):
+    it falls onto the plate and stands there, 34 mm from the hole's axis."""
+    drop = _OpenFingers("bearing_robust/assemble/straight_in/above", 0.05)
+    trial = run_trial(repo_root / "trees" / "robust" / "bearing.yaml", "sim", seed=1, observers=[drop])
+    return trial.result, drop
+
+
+def test_robust_bearing_finds_a_bearing_dropped_on_the_way_picks_it_again_and_seats_it(bearing_dropped_on_the_way):
+    result, drop = bearing_dropped_on_the_way
+    assert drop.dropped_at is not None, "the fingers were never opened"
+    # over the hole the fingers are found open, before anything goes down the hole
+    held = _events(result, "assemble/straight_in/holds", "FAILURE")
+    assert held and "outside" in held[0]["feedback"], result.message
+    assert not _events(result, "assemble/straight_in/touch", "RUNNING")
+    _found_on_the_plate_picked_again_and_assembled(result)
+
+
+@pytest.fixture(scope="module")
 def missed_hole(repo_root):
     """The robust bearing with its first probe's descent moved 15 mm off the located hole along X
     (development seed 1): a finger comes down on the plate, as it would if the camera had put the

@@ -1,18 +1,25 @@
 # The robust bearing's insertion (trees/robust/bearing.yaml): straight down over the probed
 # hole centre, touch (2 N), settle and bias, push to 20 N, release and retract; then the seat
 # check (subtrees/check_bearing_seat.yaml), and only when it fails three tamps at 30 N (8 mm to
-# +X, to -X, on the centre) and the check again. Fails when the second check fails. Needs the
+# +X, to -X, on the centre) and the check again. Fails when the second check fails, and at once,
+# over the hole, when the fingers are not closed on the bearing (holds). Needs the
 # bearing held (Pickpart with pick_depth_m -0.006: the TCP 6 mm above the flange top) and
 # writes what the check writes ({/plate_touch}, {/flange_touch_a}, {/flange_touch_b}).
 subtree: insert_bearing_straight
 include: [check_bearing_seat.yaml]
 ports:
   hole_pose: Pose            # the probed hole centre ({/hole_probed}), at the plate top
+  min_width_m: 0.047         # the fingers closed on the bearing's 50 mm flange (check_grasp_square's
+  max_width_m: 0.052         #   window in trees/robust/bearing.yaml); shut on nothing they close fully
 root:
   sequence:
     name: straight_in
     children:
       - MoveAbs: {name: above, pose: "{hole_pose}", offset_z_m: 0.03}
+      # still held, over the hole: a bearing that left the fingers on the way would send the
+      # empty fingers down the hole and the push's target below the workspace floor (the safety
+      # layer's stop, traced with a drop forced on the way)
+      - GripWidth: {name: holds, min_m: "{min_width_m}", max_m: "{max_width_m}"}
       - BiasWrench: {name: bias, settle_s: 0.15}
       # down 6 mm at 50 mm/s, to 24 mm above the hole's top: a touch on the hole's edge ends with
       # the TCP 19.4-21.3 mm above it (docs/trees.md "Bearing: faster where nothing touches" and
