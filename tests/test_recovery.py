@@ -39,7 +39,7 @@ def jammed_seed(repo_root):
     # and the tamps after the failed first check made harmless (the TCP stops 29 mm above the
     # plate): on this seed they seat the missed bearing themselves, and the recovery is not reached
     tamps = "bearing_robust/assemble/straight_in/seated/tamp_and_check"
-    off += [f"{tamps}/{name}.dz_m=0.001" for name in ("tamp_px", "tamp_nx", "tamp")]
+    off += [f"{tamps}/{name}.dz_m=0.001" for name in ("tamp_px", "tamp_nx")]
     # development seed 1: with the compliant bearing pads (d20e161) seed 3, used before, no longer
     # recovered (its recovery's check found the flange 16 mm up), nor did 1 and 7 (11 and 14 mm);
     # 4 did. With the faster tree of 2026-12-24 (f449b37, docs/trees.md "Bearing: under the

@@ -16,10 +16,11 @@
 #             takes the bearing to within about 0.7 mm of its seat before the tips meet the
 #             plate (grasped at the flange's top, as before 2026-12-23, the tips stood 6 mm
 #             below the flange and the bearing was released 6-7 mm up).
-#   tamp    - only when the first check (verify, below) fails, then checked again: three
-#             tamps at 30 N, 8 mm to +X, to -X (the fingers' closing axis, about which a bearing
-#             released by opening fingers cocks) and on the centre: a cocked bearing is pushed
-#             level before it is pushed down, the paper's pulley pattern turned onto X.
+#   tamp    - only when the first check (verify, below) fails, then checked again: two
+#             tamps at 30 N, 8 mm to +X and to -X (the fingers' closing axis, about which a
+#             bearing released by opening fingers cocks): a cocked bearing is pushed level as it
+#             is pushed down, the paper's pulley pattern turned onto X (a third, on the centre,
+#             until 2026-12-24: it never went lower than both; docs/trees.md, "Bearing: two tamps").
 #             The 20 N push and the 30 N tamps (the paper: 5 N and 15 N) were chosen on
 #             development seeds 70100-70107 (docs/trees.md); reported seeds are other ones.
 #   speeds  - free-space moves at 0.25 m/s and 1.2 m/s^2 (ur_rtde moveL's defaults; 0.25 m/s is

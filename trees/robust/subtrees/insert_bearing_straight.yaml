@@ -1,7 +1,7 @@
 # The robust bearing's insertion (trees/robust/bearing.yaml): straight down over the probed
 # hole centre, touch (2 N), settle and bias, push to 20 N, release and retract; then the seat
-# check (subtrees/check_bearing_seat.yaml), and only when it fails three tamps at 30 N (8 mm to
-# +X, to -X, on the centre) and the check again. Fails when the second check fails, and at once,
+# check (subtrees/check_bearing_seat.yaml), and only when it fails two tamps at 30 N (8 mm to
+# +X, to -X) and the check again (the plate's height from the first). Fails when the second check fails, and at once,
 # over the hole, when the fingers are not closed on the bearing (holds). Needs the
 # bearing held (Pickpart with pick_depth_m -0.006: the TCP 6 mm above the flange top) and
 # writes what the check writes ({/plate_touch}, {/flange_touch_a}, {/flange_touch_b}).
@@ -49,7 +49,8 @@ root:
       # check first; tamp only a bearing the check did not find seated, and check
       # again. Held to 0.7 mm above its seat and released there, the bearing is
       # seated by the push in most trials (all 96 assembled bearings of 100 at
-      # c5876c2 went in on the first insertion); the tamps cost 11 s each time
+      # c5876c2 went in on the first insertion); the tamps and the check again cost about
+      # 7 s each time (11 s with the third tamp and the plate touched again, before 2026-12-24)
       - fallback:
           name: seated
           children:
@@ -83,15 +84,11 @@ root:
                       retract_speed_mps: 0.1
                       settle_s: 0.15
                       guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                  - TampWithForceLimit:
-                      name: tamp
-                      pose: "{hole_pose}"
-                      offset_m: [0, 0, 0.03]
-                      dz_m: 0.03
-                      approach_speed_mps: 0.25
-                      accel_mps2: 1.2
-                      retract_speed_mps: 0.1
-                      settle_s: 0.15
-                      guard: {MaxForce: {name: touch, limit_n: 30.0}}
+                  # no third tamp on the centre, and the plate not touched again (touch_plate false:
+                  # the first check's {/plate_touch}), since 2026-12-24: in the 113 tamped trials
+                  # of two recorded campaigns (885608f, seeds 793000-793299 and 793600-793899) the
+                  # +X tamp stopped at a seated flange's height in 97, all then checked seated;
+                  # the -X tamp went lower in 9 (3 then seated), the centre tamp never went lower
+                  # than both (docs/trees.md, "Bearing: two tamps")
                   - check_bearing_seat: {name: check_tamped, hole_pose: "{hole_pose}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
-                                       finger_speed_mps: 0.15, plate_touch_from_m: 0.015, flange_lead_m: 0.014}
+                                       finger_speed_mps: 0.15, touch_plate: false, flange_lead_m: 0.014}
