@@ -305,7 +305,10 @@ class GuardedArmMove(ArmMove):
 
 class TampWithForceLimit(GuardedAction):
     """Go to pose (+offset), bias, move down by dz until the guard child trips (F_touch), then
-    back up by dz. The guard is the node's child in the tree file."""
+    back up by dz. The guard is the node's child in the tree file. With ``lead_m``, the first
+    part of the travel runs at ``lead_speed_mps``, under the same guard: a trip there ends the
+    tamp as a trip in the slow part does (beyond the paper: the travel down to where the part
+    can be, where nothing is expected, need not be slow)."""
 
     PORTS = {
         "pose": In(Pose, None, "start pose in the base frame"),
@@ -318,21 +321,39 @@ class TampWithForceLimit(GuardedAction):
         "approach_angular_speed_radps": In(float, 1.0, "angular speed to the start pose", unit="rad/s"),
         "angular_speed_radps": In(float, 0.5, "angular speed while tamping", unit="rad/s"),
         "settle_s": In(float, 0.5, "settle before biasing the wrist sensor", unit="s"),
+        "lead_m": In(float, 0.0, "the first this much of dz at lead_speed_mps, guarded alike (0: none)",
+                     unit="m", lo=0.0),
+        "lead_speed_mps": In(float, 0.05, "speed of the lead", unit="m/s"),
     }
 
     def phases(self) -> list[Phase]:
         start = self.value("pose").translated(self.value("offset_m"))
         dz, v = self.value("dz_m"), self.value("speed_mps")
         a, w = self.value("accel_mps2"), self.value("angular_speed_radps")
+        lead = self.value("lead_m")
+        if lead >= dz:
+            raise NodeFailure(f"lead_m {lead} m must be less than dz_m {dz} m")
         self._start_pose = start
+        down: list[Phase] = []
+        if lead > 0.0:
+            down.append(GuardedArmMove("lead down", lambda: start.translated([0, 0, -lead]),
+                                       self.value("lead_speed_mps"), a, w))
+        down.append(GuardedArmMove("tamp down", lambda: start.translated([0, 0, -dz]), v, a, w))
         return [
             ArmMove("to start", lambda: start, self.value("approach_speed_mps"), a,
                     self.value("approach_angular_speed_radps")),
             Wait("settle + bias", self.value("settle_s"), then=self.hal.ft.bias),
-            GuardedArmMove("tamp down", lambda: start.translated([0, 0, -dz]), v, a, w),
+            *down,
             ArmMove("back up", lambda: self.hal.arm.tcp_pose().translated([0, 0, dz]),
                     self.value("retract_speed_mps"), a, w),
         ]
+
+    def on_trip(self) -> None:
+        """A trip in the lead ends the descent: the slow part is skipped, the tamp goes back up."""
+        lead = self.current_phase() is not None and self.current_phase().label == "lead down"
+        super().on_trip()
+        if lead:
+            self.phase_index += 1
 
 
 class Twist(PhasedAction):

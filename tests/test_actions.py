@@ -48,6 +48,42 @@ root:
     assert min(zs) == pytest.approx(0.27, abs=1e-9)
 
 
+@pytest.mark.parametrize("z_surface, in_lead", [(0.296, True), (0.285, False)])
+def test_a_tamp_lead_is_guarded_and_a_trip_in_it_ends_the_descent(write_tree, z_surface, in_lead):
+    """lead_m 0.01 of dz_m 0.03 at 50 mm/s, then 10 mm/s: a surface 4 mm down is met in the lead,
+    one 15 mm down in the slow part; either way one trip, and back up by dz from where it stopped."""
+    tree = write_tree(f"""
+tree: t
+root:
+  TampWithForceLimit: {{name: tamp, pose: {START}, dz_m: 0.03, lead_m: 0.01, lead_speed_mps: 0.05, settle_s: 0.0,
+                       guard: {{MaxForce: {{limit_n: 5.0}}}}}}
+""")
+    hal = ScriptedHAL(wrench_fn=spring_surface(z_surface=z_surface, stiffness_npm=2000.0))
+    result, ex, t = run_yaml(tree, hal)
+    assert result.outcome == "unverified", result.message
+    trips = [e for e in result.events if e["kind"] == "guard"]
+    assert len(trips) == 1 and trips[0]["measured"] >= 5.0
+    moves = [(p.position[2], kind) for _, kind, p in hal.arm.commands]
+    lead_target = pytest.approx(0.29, abs=1e-9)
+    slow_target = pytest.approx(0.27, abs=1e-9)
+    assert moves[1][0] == lead_target
+    # the slow part is commanded only when the lead ran its whole way without a trip
+    assert any(z == slow_target for z, _ in moves) is (not in_lead)
+    assert hal.arm.pose.position[2] == pytest.approx(z_surface - 0.0025 + 0.03, abs=3e-4)
+
+
+def test_a_tamp_lead_as_long_as_the_travel_is_refused(write_tree):
+    tree = write_tree(f"""
+tree: t
+root:
+  TampWithForceLimit: {{name: tamp, pose: {START}, dz_m: 0.02, lead_m: 0.02, settle_s: 0.0, guard: {{MaxForce: {{limit_n: 5.0}}}}}}
+""")
+    hal = ScriptedHAL()
+    result, ex, t = run_yaml(tree, hal)
+    assert result.outcome == "failure" and "lead_m 0.02 m must be less than dz_m 0.02 m" in result.message
+    assert len(hal.arm.commands) == 0, "refused before the arm moved"
+
+
 def _threading_wrench(z_seat: float):
     """Tz rises once the nut is below z_seat, but only while the closed hand turns it."""
 

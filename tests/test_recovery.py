@@ -39,7 +39,7 @@ def jammed_seed(repo_root):
     # and the tamps after the failed first check made harmless (the TCP stops 29 mm above the
     # plate): on this seed they seat the missed bearing themselves, and the recovery is not reached
     tamps = "bearing_robust/assemble/straight_in/seated/tamp_and_check"
-    off += [f"{tamps}/{name}.dz_m=0.001" for name in ("tamp_px", "tamp_nx")]
+    off += [f"{tamps}/{name}.{port}" for name in ("tamp_px", "tamp_nx") for port in ("dz_m=0.001", "lead_m=0")]
     # development seed 1: with the compliant bearing pads (d20e161) seed 3, used before, no longer
     # recovered (its recovery's check found the flange 16 mm up), nor did 1 and 7 (11 and 14 mm);
     # 4 did. With the faster tree of 2026-12-24 (f449b37, docs/trees.md "Bearing: under the
@@ -169,8 +169,7 @@ def test_robust_pulley_finds_a_dropped_pulley_picks_it_again_and_seats_it(droppe
 def bearing_beside_the_hole(repo_root):
     """The robust bearing with its first insertion moved 75 mm beside the hole along -Y
     (development seed 1): the bearing is pushed onto the plate at 20 N and released standing on
-    it, the checks find the plate where the flange should be, the tamps meet the plate, and the
-    jam recovery's regrasp is blocked on it."""
+    it, the checks find the plate where the flange should be, and the tamps meet the plate."""
     off = ["bearing_robust/assemble/straight_in/above.offset_m=0;-0.075;0"]
     return _forced(repo_root, "bearing", 1, off)
 
@@ -188,7 +187,8 @@ def test_robust_bearing_finds_a_bearing_left_beside_the_hole_picks_it_again_and_
     for node in ("straight_in/seated/check/seated_a", "straight_in/seated/tamp_and_check/check_tamped/seated_a"):
         failed = _events(result, node, "FAILURE")
         assert failed and "height +0.00 mm" in failed[0]["feedback"].replace("-0.00", "+0.00"), (node, result.message)
-    assert _events(result, "assemble/recover_jam", "FAILURE"), result.message
+    # found beside the hole, so the jam recovery, which comes after the search, is never tried
+    assert not _events(result, "assemble/recover_jam", "RUNNING"), result.message
     _found_on_the_plate_picked_again_and_assembled(result)
 
 

@@ -180,8 +180,43 @@ root:
           name: assemble
           children:
             - insert_bearing_straight: {name: straight_in, hole_pose: "{/hole_probed}"}
-            # (a bearing let go on the way fails straight_in before its check: {flange_touch_b}
-            # is then unwritten, and the recovery fails at its first node, regrasp_pose)
+            # a bearing that is not in the hole at all (the simulator's `dropped`: released beside
+            # it, or fallen from the fingers on the way) is looked for on the plate around the
+            # hole from the hole view, picked up, inserted and checked once more; one attempt,
+            # bounded in HAL time. Before the jam recovery: for a jam (the commoner failure) the
+            # look finds nothing beside the hole in a few seconds, and the recovery's reason is the
+            # one the trial ends with; a bearing released beside the hole is not first regrasped
+            # where it is not. A bearing whose axis is within the hole (jammed, or hanging
+            # on its edge) is not taken: lifted out by the unguarded moves of a pick, a wedged one
+            # would pull on the arm; one whose axis is outside the hole has its weight over the
+            # plate and stands on it (a drop forced 24 mm off the axis stood level)
+            - timeout:
+                name: repick
+                duration_s: 60         # open, clear, look, pick, insert and check: 11-13 s measured, 24 s with the tamps
+                child:
+                  sequence:
+                    name: find_and_reinsert
+                    children:
+                      # the fingers open after the release, or closed on nothing (let go on the way)
+                      - OpenGripper: {name: let_go_to_look, speed_mps: 0.15}
+                      - MoveRel: {name: clear_to_look, axis: z, distance_m: 0.03, speed_mps: 0.05}
+                      - MoveAbs: {name: to_hole_view_again, pose: "{hole_view}"}
+                      # a bearing standing on the plate: its flange top 16 mm above the plate top
+                      # (the housing's 10 mm below the flange and the flange's 6 mm,
+                      # sim/data/board.yaml), to which the view distance is
+                      - Script: {name: dropped_distance, code: "dropped_distance_m := hole_view_distance_m - 0.016"}
+                      - CircleLocatorNear: {name: locate_dropped_bearing, diameter_m: 0.050, distance_m: "{dropped_distance_m}",
+                                            around_pose: "{/hole_probed}",
+                                            exclude_radius_m: 0.020,   # the hole's radius (18.1 mm) and 2 mm
+                                            search_radius_m: 0.15, pose: "{dropped_pose}"}
+                      - parallel:
+                          name: to_dropped
+                          children:
+                            - SetGripperOpen: {name: pick_fingers_dropped, width_m: 0.070, speed_mps: 0.15}
+                            - MoveAbs: {name: over_dropped, pose: "{dropped_pose}", offset_z_m: 0.05}
+                      - Pickpart: {name: repick_bearing, pose: "{dropped_pose}", diameter_m: 0.050, pick_depth_m: -0.006,
+                                   speed_mps: 0.25, descend_speed_mps: 0.25, accel_mps2: 1.2, lift_m: 0.003}
+                      - insert_bearing_straight: {name: straight_in_again, hole_pose: "{/hole_probed}"}
             - timeout:
                 name: recover_jam
                 duration_s: 90.0             # bound in HAL time (a recovery takes ~30 s)
@@ -191,7 +226,9 @@ root:
                     children:
                       # over the probed centre, at the height where the tips touched the flange
                       # (flange b: the check touches it first, so a check that stopped at a
-                      # still measured it)
+                      # still measured it; a bearing let go on the way, not found beside the
+                      # hole, failed straight_in before any check: {flange_touch_b} is then
+                      # unwritten, and the recovery fails here)
                       - ComposePose: {name: regrasp_pose, xy: "{/hole_probed}", z: "{flange_touch_b}", pose: "{regrasp_at}"}
                       # the fingers turned 90 deg, to close along Y: the check found the flange
                       # level along Y, so a tilt is about Y and the pads take the flange on its
@@ -239,40 +276,6 @@ root:
                           guard: {MaxForce: {name: touch, limit_n: 30.0}}
                       - check_bearing_seat: {name: check_again, hole_pose: "{/hole_probed}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
                                              plate_lead_m: 0.009, flange_lead_m: 0.014}
-            # a bearing that is not in the hole at all (the simulator's `dropped`: released beside
-            # it, or fallen from the fingers on the way) is looked for on the plate around the
-            # hole from the hole view, picked up, inserted and checked once more; one attempt,
-            # bounded in HAL time. A bearing whose axis is within the hole (jammed, or hanging
-            # on its edge) is not taken: lifted out by the unguarded moves of a pick, a wedged one
-            # would pull on the arm; one whose axis is outside the hole has its weight over the
-            # plate and stands on it (a drop forced 24 mm off the axis stood level)
-            - timeout:
-                name: repick
-                duration_s: 60         # open, clear, look, pick, insert and check: 11-13 s measured, 24 s with the tamps
-                child:
-                  sequence:
-                    name: find_and_reinsert
-                    children:
-                      # the fingers may be closed, or their tips on the plate (a blocked regrasp)
-                      - OpenGripper: {name: let_go_to_look, speed_mps: 0.15}
-                      - MoveRel: {name: clear_to_look, axis: z, distance_m: 0.03, speed_mps: 0.05}
-                      - MoveAbs: {name: to_hole_view_again, pose: "{hole_view}"}
-                      # a bearing standing on the plate: its flange top 16 mm above the plate top
-                      # (the housing's 10 mm below the flange and the flange's 6 mm,
-                      # sim/data/board.yaml), to which the view distance is
-                      - Script: {name: dropped_distance, code: "dropped_distance_m := hole_view_distance_m - 0.016"}
-                      - CircleLocatorNear: {name: locate_dropped_bearing, diameter_m: 0.050, distance_m: "{dropped_distance_m}",
-                                            around_pose: "{/hole_probed}",
-                                            exclude_radius_m: 0.020,   # the hole's radius (18.1 mm) and 2 mm
-                                            search_radius_m: 0.15, pose: "{dropped_pose}"}
-                      - parallel:
-                          name: to_dropped
-                          children:
-                            - SetGripperOpen: {name: pick_fingers_dropped, width_m: 0.070, speed_mps: 0.15}
-                            - MoveAbs: {name: over_dropped, pose: "{dropped_pose}", offset_z_m: 0.05}
-                      - Pickpart: {name: repick_bearing, pose: "{dropped_pose}", diameter_m: 0.050, pick_depth_m: -0.006,
-                                   speed_mps: 0.25, descend_speed_mps: 0.25, accel_mps2: 1.2, lift_m: 0.003}
-                      - insert_bearing_straight: {name: straight_in_again, hole_pose: "{/hole_probed}"}
             # the recovery failed too: let go before failing (a blocked regrasp left the fingers
             # closed on a tipped bearing, seed 660030 at c5876c2); the failure reported is the
             # recovery's, not this cleanup's (docs/verification.md, "The nut's torque audit")

@@ -1,7 +1,7 @@
 # The robust bearing's insertion (trees/robust/bearing.yaml): straight down over the probed
 # hole centre, touch (2 N), settle and bias, push to 20 N, release and retract; then the seat
 # check (subtrees/check_bearing_seat.yaml), and only when it fails two tamps at 30 N (8 mm to
-# +X, to -X) and the check again (the plate's height from the first). Fails when the second check fails, and at once,
+# +X, to -X) and the check again. Fails when the second check fails, and at once,
 # over the hole, when the fingers are not closed on the bearing (holds). Needs the
 # bearing held (Pickpart with pick_depth_m -0.006: the TCP 6 mm above the flange top) and
 # writes what the check writes ({/plate_touch}, {/flange_touch_a}, {/flange_touch_b}).
@@ -50,7 +50,7 @@ root:
       # again. Held to 0.7 mm above its seat and released there, the bearing is
       # seated by the push in most trials (all 96 assembled bearings of 100 at
       # c5876c2 went in on the first insertion); the tamps and the check again cost about
-      # 7 s each time (11 s with the third tamp and the plate touched again, before 2026-12-24)
+      # 7 s each time (11 s with the third tamp, before 2026-12-24)
       - fallback:
           name: seated
           children:
@@ -59,8 +59,11 @@ root:
             # start, and the check fails; the later checks start at the subtree's
             # heights, so a jam's flange is touched and its height is known to the
             # recovery's regrasp
+            # the guarded moves down to the flange touches' starts at 0.1 m/s (the subtree's 0.05
+            # before 2026-12-24): stopped on a jammed flange at 10 N, they peaked at 7-10 N at
+            # either speed (development seeds 3, 4 and 6 with a 3 mm miss injected)
             - check_bearing_seat: {name: check, hole_pose: "{hole_pose}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
-                        finger_speed_mps: 0.15, plate_touch_from_m: 0.015, flange_touch_from_m: 0.021}
+                        finger_speed_mps: 0.15, plate_touch_from_m: 0.015, flange_touch_from_m: 0.021, down_speed_mps: 0.1}
             - sequence:
                 name: tamp_and_check
                 children:
@@ -73,6 +76,8 @@ root:
                       accel_mps2: 1.2
                       retract_speed_mps: 0.1
                       settle_s: 0.15
+                      lead_m: 0.008            # the tips from 18 to 10 mm above the plate at 50 mm/s
+                      lead_speed_mps: 0.05
                       guard: {MaxForce: {name: touch, limit_n: 30.0}}
                   - TampWithForceLimit:
                       name: tamp_nx
@@ -83,12 +88,13 @@ root:
                       accel_mps2: 1.2
                       retract_speed_mps: 0.1
                       settle_s: 0.15
+                      lead_m: 0.008            # the tips from 18 to 10 mm above the plate at 50 mm/s
+                      lead_speed_mps: 0.05
                       guard: {MaxForce: {name: touch, limit_n: 30.0}}
-                  # no third tamp on the centre, and the plate not touched again (touch_plate false:
-                  # the first check's {/plate_touch}), since 2026-12-24: in the 113 tamped trials
+                  # no third tamp on the centre since 2026-12-24: in the 113 tamped trials
                   # of two recorded campaigns (885608f, seeds 793000-793299 and 793600-793899) the
                   # +X tamp stopped at a seated flange's height in 97, all then checked seated;
                   # the -X tamp went lower in 9 (3 then seated), the centre tamp never went lower
                   # than both (docs/trees.md, "Bearing: two tamps")
                   - check_bearing_seat: {name: check_tamped, hole_pose: "{hole_pose}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
-                                       finger_speed_mps: 0.15, touch_plate: false, flange_lead_m: 0.014}
+                                       finger_speed_mps: 0.15, plate_touch_from_m: 0.015, flange_lead_m: 0.014, down_speed_mps: 0.1}
