@@ -321,9 +321,9 @@ class TampWithForceLimit(GuardedAction):
         "approach_angular_speed_radps": In(float, 1.0, "angular speed to the start pose", unit="rad/s"),
         "angular_speed_radps": In(float, 0.5, "angular speed while tamping", unit="rad/s"),
         "settle_s": In(float, 0.5, "settle before biasing the wrist sensor", unit="s"),
-        "lead_m": In(float, 0.0, "the first this much of dz at lead_speed_mps, guarded alike (0: none)",
-                     unit="m", lo=0.0),
-        "lead_speed_mps": In(float, 0.05, "speed of the lead", unit="m/s"),
+        "lead_m": In(float, 0.0, "the first this much of dz at lead_speed_mps, guarded alike; a trip in it "
+                     "ends the descent (0: none; less than dz_m)", unit="m", lo=0.0),
+        "lead_speed_mps": In(float, 0.05, "speed of the lead", unit="m/s", lo=0.001),
     }
 
     def phases(self) -> list[Phase]:
@@ -331,13 +331,15 @@ class TampWithForceLimit(GuardedAction):
         dz, v = self.value("dz_m"), self.value("speed_mps")
         a, w = self.value("accel_mps2"), self.value("angular_speed_radps")
         lead = self.value("lead_m")
-        if lead >= dz:
+        if lead > 0.0 and lead >= dz:
             raise NodeFailure(f"lead_m {lead} m must be less than dz_m {dz} m")
         self._start_pose = start
         down: list[Phase] = []
+        self._lead = None
         if lead > 0.0:
-            down.append(GuardedArmMove("lead down", lambda: start.translated([0, 0, -lead]),
-                                       self.value("lead_speed_mps"), a, w))
+            self._lead = GuardedArmMove("lead down", lambda: start.translated([0, 0, -lead]),
+                                        self.value("lead_speed_mps"), a, w)
+            down.append(self._lead)
         down.append(GuardedArmMove("tamp down", lambda: start.translated([0, 0, -dz]), v, a, w))
         return [
             ArmMove("to start", lambda: start, self.value("approach_speed_mps"), a,
@@ -350,7 +352,7 @@ class TampWithForceLimit(GuardedAction):
 
     def on_trip(self) -> None:
         """A trip in the lead ends the descent: the slow part is skipped, the tamp goes back up."""
-        lead = self.current_phase() is not None and self.current_phase().label == "lead down"
+        lead = self._lead is not None and self.current_phase() is self._lead
         super().on_trip()
         if lead:
             self.phase_index += 1

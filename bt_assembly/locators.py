@@ -98,7 +98,8 @@ class _Look(Phase):
         except ValueError as exc:
             raise NodeFailure(str(exc)) from None
         if around is not None:
-            pose = _square_to(pose, around)
+            if node.value("square_to_around"):
+                pose = _square_to(pose, around)
             node.feedback_message = f"{_xy_distance(pose, around) * 1e3:.1f} mm from around_pose"
         node.write("pose", pose)
         node.found = (circle, err, self.loop)
@@ -166,9 +167,12 @@ class CircleLocator(PhasedAction):
 class CircleLocatorNear(CircleLocator):
     """CircleLocator for a part lying near a point (beyond the paper: a pulley that fell off the
     shaft): only circles whose centre lies ``exclude_radius_m`` to ``search_radius_m`` from
-    ``around_pose`` (base XY) count, so the part still on the shaft is not taken, and the pose is
-    turned about its Z so that its X axis, the fingers' closing direction at ``Pickpart``, is
-    square to the line to ``around_pose``: both fingers come down beside the shaft, not on it."""
+    ``around_pose`` (base XY) count, so the part still on the shaft is not taken, and (with
+    ``square_to_around``, the default) the pose is turned about its Z so that its X axis, the
+    fingers' closing direction at ``Pickpart``, is square to the line to ``around_pose``: both
+    fingers come down beside the shaft, not on it. Without it the pose keeps the camera's
+    orientation, as CircleLocator's (the bearing: its fingers must close along the axis the hole
+    was probed on)."""
 
     PORTS = {
         **CircleLocator.PORTS,
@@ -177,6 +181,8 @@ class CircleLocatorNear(CircleLocator):
                                "the shaft)", unit="m", lo=0.0, hi=1.0),
         "search_radius_m": In(float, 0.15, "ignore circles farther than this from around_pose", unit="m",
                               lo=0.001, hi=1.0),
+        "square_to_around": In(bool, True, "turn the pose so that the fingers close square to the line to "
+                               "around_pose (false: the camera's orientation, as CircleLocator)"),
     }
 
     def phases(self) -> list[Phase]:

@@ -69,6 +69,9 @@ root:
     assert moves[1][0] == lead_target
     # the slow part is commanded only when the lead ran its whole way without a trip
     assert any(z == slow_target for z, _ in moves) is (not in_lead)
+    if not in_lead:  # the lead's 10 mm took about 0.3 s (50 mm/s, 0.5 m/s^2), not 1.1 s (10 mm/s)
+        t_lead, t_slow = hal.arm.commands[1][0], hal.arm.commands[2][0]
+        assert 0.2 < t_slow - t_lead < 0.5, t_slow - t_lead
     assert hal.arm.pose.position[2] == pytest.approx(z_surface - 0.0025 + 0.03, abs=3e-4)
 
 

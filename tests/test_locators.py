@@ -186,12 +186,12 @@ def test_hex_locator_ignores_a_nut_on_the_stud_and_says_so(write_tree):
 SHAFT = np.array([0.52, 0.04, 0.0])
 
 
-def two_pulleys_camera(hal):
-    """A 32 mm pulley still on the shaft (at SHAFT) and one lying 40 mm from it along -Y,
-    both at the plane 0.15 m below the camera's start."""
+def two_pulleys_camera(hal, fallen=(0.0, -0.04, 0.0)):
+    """A 32 mm pulley still on the shaft (at SHAFT) and one lying 40 mm from it along -Y
+    (``fallen``), both at the plane 0.15 m below the camera's start."""
     cam = hal.arm.tcp_pose()
     circles = []
-    for centre in (SHAFT, SHAFT + [0.0, -0.04, 0.0]):
+    for centre in (SHAFT, SHAFT + list(fallen)):
         p = cam.rotation.T @ (centre - cam.position)
         circles.append(perception.Circle(K.fx * p[0] / p[2] + K.cx, K.fy * p[1] / p[2] + K.cy, K.fx * 0.016 / p[2]))
     grey = perception.synthetic_circle_image(K, circles, np.random.default_rng(hal.camera.captures))
@@ -230,6 +230,37 @@ def test_circle_locator_near_a_shaft_skips_the_pulley_on_it_and_turns_the_grasp(
     assert abs(pose.rotation[:2, 0] @ away) < 1e-6, "the closing axis square to the line to the shaft"
     assert pose.rotation[:, 2] == pytest.approx([0, 0, -1])   # still looking down
     assert "40.0 mm from around_pose" in [e for e in result.events if e["node"] == "t" and e.get("status") == "SUCCESS"][0]["feedback"]
+
+
+@pytest.mark.parametrize("square", [True, False])
+def test_circle_locator_near_keeps_the_cameras_orientation_when_told_not_to_turn(write_tree, square):
+    """The fallen part 40 mm along +X: turned square to the line to around_pose, the fingers'
+    closing axis (the pose's X) is along lab Y; with square_to_around false the pose keeps the
+    rotation plain CircleLocator gives from the same view (the robust bearing's re-pick: its
+    fingers close as at the first pick, along the axis the hole was probed on)."""
+    import py_trees
+
+    def found(tree_text):
+        hal = ScriptedHAL(start=Pose(SHAFT + [0.0, 0.0, 0.15], np.diag([1.0, -1.0, -1.0])))
+        hal.camera.frame_fn = lambda h: two_pulleys_camera(h, fallen=(0.04, 0.0, 0.0))
+        result, ex, _ = run_yaml(write_tree(tree_text), hal)
+        assert result.outcome == "unverified", result.message
+        bb = py_trees.blackboard.Client(name="check")
+        bb.register_key("/dropped", access=py_trees.common.Access.READ)
+        return bb.get("/dropped")
+
+    near = AROUND.replace("EXCLUDE", "0.018").replace("settle_s: 0.0}", f"settle_s: 0.0, square_to_around: {str(square).lower()}}}")
+    assert "square_to_around" in near
+    pose = found(near)
+    assert np.linalg.norm(pose.position[:2] - (SHAFT[:2] + [0.04, 0.0])) < 0.0005
+    plain = found(AROUND.replace(f"around_pose: [{SHAFT[0]}, {SHAFT[1]}, 0.0, 3.14159265, 0, 0],", "").replace(
+        "exclude_radius_m: EXCLUDE, search_radius_m: 0.15, ", "").replace("CircleLocatorNear", "CircleLocator"))
+    if square:
+        assert abs(pose.rotation[1, 0]) == pytest.approx(1.0, abs=1e-6), pose.rotation
+    else:
+        assert np.allclose(pose.rotation, plain.rotation, atol=1e-9), (pose.rotation, plain.rotation)
+    # the two differ here (the camera's X is not along lab Y), so the test tells them apart
+    assert not np.allclose(plain.rotation[:2, 0], [0.0, 1.0], atol=1e-3) and not np.allclose(plain.rotation[:2, 0], [0.0, -1.0], atol=1e-3)
 
 
 def test_circle_locator_takes_the_circle_nearest_the_centre(write_tree):

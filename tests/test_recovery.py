@@ -22,6 +22,7 @@ reordered, leads before the touches) seed 8, since the regrasp reads flange b's 
 seed 8 again, and since the grasp check touches the tray at 2 N (885608f) seed 14 (below)."""
 
 import math
+import re
 
 import mujoco
 import numpy as np
@@ -102,6 +103,9 @@ def test_robust_bearing_finds_the_jam_and_never_reports_it_assembled(jammed_seed
     # the recovery was entered; whatever it does, a failed recovery ends the tree with FAILURE
     # (exit 1), never at the safety layer's caps (a fault, exit 3), and never as success
     assert [e for e in result.events if "recover_jam/" in e["node"] and e["node"].endswith("/regrasp")]
+    # before it, the look beside the hole found nothing (the jammed bearing's axis is in the hole)
+    assert _events(result, "find_and_reinsert/locate_dropped_bearing", "FAILURE"), result.message
+    assert not _events(result, "find_and_reinsert/repick_bearing", "RUNNING")
     if not result.cell_outcome["success"]:
         assert result.exit_code == 1 and result.outcome == "failure", result.message
     else:
@@ -165,12 +169,14 @@ def test_robust_pulley_finds_a_dropped_pulley_picks_it_again_and_seats_it(droppe
     _assembled(result)
 
 
-@pytest.fixture(scope="module")
-def bearing_beside_the_hole(repo_root):
-    """The robust bearing with its first insertion moved 75 mm beside the hole along -Y
-    (development seed 1): the bearing is pushed onto the plate at 20 N and released standing on
-    it, the checks find the plate where the flange should be, and the tamps meet the plate."""
-    off = ["bearing_robust/assemble/straight_in/above.offset_m=0;-0.075;0"]
+@pytest.fixture(scope="module", params=["0;-0.075;0", "-0.05;0;0"], ids=["75mm_-Y", "50mm_-X"])
+def bearing_beside_the_hole(repo_root, request):
+    """The robust bearing with its first insertion moved beside the hole (development seed 1):
+    the bearing is pushed onto the plate at 20 N and released standing on it, the checks find the
+    plate where the flange should be, and the tamps meet the plate. Along -X (50 mm) is the case
+    an earlier re-pick, turning the grasp square to the line to the hole, jammed on the hole's
+    edge (docs/trees.md, "Bearing: a bearing not in the hole")."""
+    off = [f"bearing_robust/assemble/straight_in/above.offset_m={request.param}"]
     return _forced(repo_root, "bearing", 1, off)
 
 
@@ -186,7 +192,10 @@ def test_robust_bearing_finds_a_bearing_left_beside_the_hole_picks_it_again_and_
     result = bearing_beside_the_hole
     for node in ("straight_in/seated/check/seated_a", "straight_in/seated/tamp_and_check/check_tamped/seated_a"):
         failed = _events(result, node, "FAILURE")
-        assert failed and "height +0.00 mm" in failed[0]["feedback"].replace("-0.00", "+0.00"), (node, result.message)
+        assert failed, (node, result.message)
+        # the plate, not a flange 6 mm up
+        height_mm = float(re.search(r"height ([-+][\d.]+) mm", failed[0]["feedback"]).group(1))
+        assert abs(height_mm) < 0.5, (node, failed[0]["feedback"])
     # found beside the hole, so the jam recovery, which comes after the search, is never tried
     assert not _events(result, "assemble/recover_jam", "RUNNING"), result.message
     _found_on_the_plate_picked_again_and_assembled(result)

@@ -20,7 +20,8 @@
 #             tamps at 30 N, 8 mm to +X and to -X (the fingers' closing axis, about which a
 #             bearing released by opening fingers cocks): a cocked bearing is pushed level as it
 #             is pushed down, the paper's pulley pattern turned onto X (a third, on the centre,
-#             until 2026-12-24: it never went lower than both; docs/trees.md, "Bearing: two tamps").
+#             until 2026-12-24: it never went lower than both; docs/trees.md, "Bearing: two tamps, a
+#             lead, faster guarded moves").
 #             The 20 N push and the 30 N tamps (the paper: 5 N and 15 N) were chosen on
 #             development seeds 70100-70107 (docs/trees.md); reported seeds are other ones.
 #   speeds  - free-space moves at 0.25 m/s and 1.2 m/s^2 (ur_rtde moveL's defaults; 0.25 m/s is
@@ -46,9 +47,10 @@
 #             fails. It replaced a regrasp and straight pull-out, which a wedged bearing held
 #             past 40 N (1 of 7 saved, fresh seeds 440000+); chosen on development seeds 1 and
 #             70100-70102 with a 3 mm miss injected (docs/trees.md).
-#   dropped - a bearing not in the hole at all (released beside it, or let go on the way: the
-#             fingers are found open over the hole, before anything goes down it) is looked for
-#             on the plate around the hole, picked up, inserted and checked again, once
+#   dropped - before the jam recovery: a bearing not in the hole at all (released beside it,
+#             or let go on the way: the fingers are found open over the hole, before anything
+#             goes down it) is looked for on the plate around the hole, picked up with the
+#             fingers along X as at the first pick, inserted and checked again, once
 #             (docs/verification.md, "Recovery").
 # Only a passed check reaches Verified: `bt-assembly run` exits 0 only then (docs/verification.md).
 # Tolerances are choices, documented in docs/verification.md; none was tuned on reported seeds.
@@ -197,18 +199,28 @@ root:
                   sequence:
                     name: find_and_reinsert
                     children:
-                      # the fingers open after the release, or closed on nothing (let go on the way)
-                      - OpenGripper: {name: let_go_to_look, speed_mps: 0.15}
+                      # up first, then the fingers opened (open after the release, or closed on
+                      # nothing after a let-go on the way): they sweep nothing as they open
                       - MoveRel: {name: clear_to_look, axis: z, distance_m: 0.03, speed_mps: 0.05}
+                      - OpenGripper: {name: let_go_to_look, speed_mps: 0.15}
                       - MoveAbs: {name: to_hole_view_again, pose: "{hole_view}"}
                       # a bearing standing on the plate: its flange top 16 mm above the plate top
                       # (the housing's 10 mm below the flange and the flange's 6 mm,
-                      # sim/data/board.yaml), to which the view distance is
+                      # sim/data/board.yaml), so 16 mm nearer the camera than the plate
                       - Script: {name: dropped_distance, code: "dropped_distance_m := hole_view_distance_m - 0.016"}
                       - CircleLocatorNear: {name: locate_dropped_bearing, diameter_m: 0.050, distance_m: "{dropped_distance_m}",
                                             around_pose: "{/hole_probed}",
                                             exclude_radius_m: 0.020,   # the hole's radius (18.1 mm) and 2 mm
-                                            search_radius_m: 0.15, pose: "{dropped_pose}"}
+                                            search_radius_m: 0.15, pose: "{dropped_pose}",
+                                            # the fingers close as at the first pick: along X, the
+                                            # axis the hole was probed on; the camera's error along Y
+                                            # is the same here as when it located the hole, from the
+                                            # same view. Turned square to the line to the hole (the
+                                            # pulley's rule), a bearing lying along X from the hole
+                                            # was grasped off by the camera's X error and jammed on
+                                            # the hole's edge (docs/trees.md, "Bearing: a bearing not
+                                            # in the hole")
+                                            square_to_around: false}
                       - parallel:
                           name: to_dropped
                           children:

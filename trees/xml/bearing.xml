@@ -84,7 +84,7 @@
       <input_port name="approach_angular_speed_radps" type="double" default="1.0">angular speed to the start pose [rad/s]</input_port>
       <input_port name="angular_speed_radps" type="double" default="0.5">angular speed while tamping [rad/s]</input_port>
       <input_port name="settle_s" type="double" default="0.5">settle before biasing the wrist sensor [s]</input_port>
-      <input_port name="lead_m" type="double" default="0.0">the first this much of dz at lead_speed_mps, guarded alike (0: none) [m]</input_port>
+      <input_port name="lead_m" type="double" default="0.0">the first this much of dz at lead_speed_mps, guarded alike; a trip in it ends the descent (0: none; less than dz_m) [m]</input_port>
       <input_port name="lead_speed_mps" type="double" default="0.05">speed of the lead [m/s]</input_port>
     </Decorator>
   </TreeNodesModel>

@@ -50,7 +50,7 @@ root:
       # again. Held to 0.7 mm above its seat and released there, the bearing is
       # seated by the push in most trials (all 96 assembled bearings of 100 at
       # c5876c2 went in on the first insertion); the tamps and the check again cost about
-      # 7 s each time (11 s with the third tamp, before 2026-12-24)
+      # 7.4-7.8 s each time (13aaa6e; 11 s with the third tamp, before 2026-12-24)
       - fallback:
           name: seated
           children:
@@ -60,8 +60,10 @@ root:
             # heights, so a jam's flange is touched and its height is known to the
             # recovery's regrasp
             # the guarded moves down to the flange touches' starts at 0.1 m/s (the subtree's 0.05
-            # before 2026-12-24): stopped on a jammed flange at 10 N, they peaked at 7-10 N at
-            # either speed (development seeds 3, 4 and 6 with a 3 mm miss injected)
+            # before 2026-12-24): where they met a jammed flange, the largest |F| read in a tick
+            # before the 10 N guard stopped them was 7.1-9.5 N at 0.1 m/s, 8.2-9.3 N at 0.05
+            # (development seeds 3, 4 and 6 with a 3 mm miss injected; docs/trees.md "Bearing:
+            # two tamps, a lead, faster guarded moves")
             - check_bearing_seat: {name: check, hole_pose: "{hole_pose}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
                         finger_speed_mps: 0.15, plate_touch_from_m: 0.015, flange_touch_from_m: 0.021, down_speed_mps: 0.1}
             - sequence:
@@ -76,8 +78,8 @@ root:
                       accel_mps2: 1.2
                       retract_speed_mps: 0.1
                       settle_s: 0.15
-                      lead_m: 0.008            # the tips from 18 to 10 mm above the plate at 50 mm/s
-                      lead_speed_mps: 0.05
+                      lead_m: 0.008            # the tips from 18 to 10 mm above the plate at 50 mm/s: a lead
+                      lead_speed_mps: 0.05     # that met a jammed flange read at most 32.3 N (docs/trees.md)
                       guard: {MaxForce: {name: touch, limit_n: 30.0}}
                   - TampWithForceLimit:
                       name: tamp_nx
@@ -95,6 +97,6 @@ root:
                   # of two recorded campaigns (885608f, seeds 793000-793299 and 793600-793899) the
                   # +X tamp stopped at a seated flange's height in 97, all then checked seated;
                   # the -X tamp went lower in 9 (3 then seated), the centre tamp never went lower
-                  # than both (docs/trees.md, "Bearing: two tamps")
+                  # than both (docs/trees.md, "Bearing: two tamps, a lead, faster guarded moves")
                   - check_bearing_seat: {name: check_tamped, hole_pose: "{hole_pose}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
                                        finger_speed_mps: 0.15, plate_touch_from_m: 0.015, flange_lead_m: 0.014, down_speed_mps: 0.1}
