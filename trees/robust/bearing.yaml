@@ -16,7 +16,8 @@
 #             takes the bearing to within about 0.7 mm of its seat before the tips meet the
 #             plate (grasped at the flange's top, as before 2026-12-23, the tips stood 6 mm
 #             below the flange and the bearing was released 6-7 mm up).
-#   tamp    - only when the first check (verify, below) fails, then checked again: two
+#   tamp    - only when the first check (verify, below) fails, and a second touch of flange b
+#             does not find it seated (when a read seated and b high), then checked again: two
 #             tamps at 30 N, 8 mm to +X and to -X (the fingers' closing axis, about which a
 #             bearing released by opening fingers cocks): a cocked bearing is pushed level as it
 #             is pushed down, the paper's pulley pattern turned onto X (a third, on the centre,

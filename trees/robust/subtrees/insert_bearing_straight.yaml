@@ -1,7 +1,7 @@
 # The robust bearing's insertion (trees/robust/bearing.yaml): straight down over the probed
 # hole centre, touch (2 N), settle and bias, push to 20 N, release and retract; then the seat
-# check (subtrees/check_bearing_seat.yaml), and only when it fails two tamps at 30 N (8 mm to
-# +X, to -X) and the check again. Fails when the second check fails, and at once,
+# check (subtrees/check_bearing_seat.yaml); when it found flange a seated and b high, b touched
+# again; only when that fails too two tamps at 30 N (8 mm to +X, to -X) and the check again. Fails when the second check fails, and at once,
 # over the hole, when the fingers are not closed on the bearing (holds). Needs the
 # bearing held (Pickpart with pick_depth_m -0.006: the TCP 6 mm above the flange top) and
 # writes what the check writes ({/plate_touch}, {/flange_touch_a}, {/flange_touch_b}).
@@ -66,6 +66,36 @@ root:
             # two tamps, a lead, faster guarded moves")
             - check_bearing_seat: {name: check, hole_pose: "{hole_pose}", move_speed_mps: 0.25, over_m: 0.045, settle_s: 0.15,
                         finger_speed_mps: 0.15, plate_touch_from_m: 0.015, flange_touch_from_m: 0.021, down_speed_mps: 0.1}
+            # flange a (touched second) seated and b (touched first) high: touch b again before
+            # any tamp. A bearing bound 0.5 mm high after the release goes home under the 2 N of
+            # the check's own touch, which reads its height where the guard trips, before the
+            # push: in all 12 such development trials it was seated by then (docs/trees.md,
+            # "Bearing: the check's own touch seats many of the bearings it then fails"). The
+            # moves, touch and tolerances are check_bearing_seat's flange b with the ports above
+            - sequence:
+                name: touch_b_again
+                children:
+                  - HeightAbove: {name: a_seated, pose: "{/flange_touch_a}", reference: "{/plate_touch}",
+                                  expected_m: 0.006, tolerance_m: 0.0004}
+                  - MoveAbs: {name: over_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0], offset_z_m: 0.045, speed_mps: 0.25}
+                  - until:
+                      name: to_b
+                      on_trip: failure
+                      guard: {MaxForce: {name: blocked_b, limit_n: 10.0}}
+                      do: {MoveAbs: {name: above_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0], offset_z_m: 0.021,
+                                     speed_mps: 0.1}}
+                  - BiasWrench: {name: bias_b, settle_s: 0.15}
+                  - until:
+                      name: touch_b
+                      on_complete: failure
+                      guard: {WrenchThreshold: {name: flange_contact_b, axis: fz, trip_when: below, limit: -2.0}}
+                      do: {MoveRel: {name: down, delta_m: [0, 0, -0.03], speed_mps: 0.01}}
+                  - MeasureTcp: {name: at_b, pose: "{/flange_touch_b}"}
+                  - MoveAbs: {name: up_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0], offset_z_m: 0.045, speed_mps: 0.25}
+                  - HeightAbove: {name: seated_b, pose: "{/flange_touch_b}", reference: "{/plate_touch}",
+                                  expected_m: 0.006, tolerance_m: 0.0004}
+                  - HeightAbove: {name: level, pose: "{/flange_touch_a}", reference: "{/flange_touch_b}",
+                                  expected_m: 0.0, tolerance_m: 0.00074}
             - sequence:
                 name: tamp_and_check
                 children:
