@@ -169,6 +169,22 @@ def test_robust_pulley_finds_a_dropped_pulley_picks_it_again_and_seats_it(droppe
     _assembled(result)
 
 
+def test_robust_bearing_touches_flange_b_again_before_it_tamps(repo_root):
+    """Development seed 793604: released 0.5 mm high, the bearing is pushed home by the first
+    check's own touch of flange b, which reads the height where its 2 N guard tripped, before the
+    push; flange a, touched next, reads seated. Flange b touched again reads seated too, and the
+    bearing is verified without a tamp (docs/trees.md, "Bearing: the check's own touch seats many
+    of the bearings it then fails")."""
+    result = _forced(repo_root, "bearing", 793604, [])
+    assert _events(result, "straight_in/seated/check/seated_a", "SUCCESS"), result.message
+    high = _events(result, "straight_in/seated/check/seated_b", "FAILURE")
+    assert high and "outside" in high[0]["feedback"], result.message
+    again = _events(result, "straight_in/seated/touch_b_again/seated_b", "SUCCESS")
+    assert again and "within" in again[0]["feedback"], result.message
+    assert not _events(result, "tamp_and_check/tamp_px", "RUNNING")
+    _assembled(result)
+
+
 @pytest.fixture(scope="module", params=["0;-0.075;0", "-0.05;0;0"], ids=["75mm_-Y", "50mm_-X"])
 def bearing_beside_the_hole(repo_root, request):
     """The robust bearing with its first insertion moved beside the hole (development seed 1):
