@@ -178,10 +178,14 @@ def test_robust_bearing_touches_flange_b_again_before_it_tamps(repo_root):
     result = _forced(repo_root, "bearing", 793604, [])
     assert _events(result, "straight_in/seated/check/seated_a", "SUCCESS"), result.message
     high = _events(result, "straight_in/seated/check/seated_b", "FAILURE")
-    assert high and "outside" in high[0]["feedback"], result.message
-    again = _events(result, "straight_in/seated/touch_b_again/seated_b", "SUCCESS")
-    assert again and "within" in again[0]["feedback"], result.message
-    assert not _events(result, "tamp_and_check/tamp_px", "RUNNING")
+    assert high, result.message
+    height_mm = float(re.search(r"height ([-+][\d.]+) mm", high[0]["feedback"]).group(1))
+    assert 6.4 < height_mm < 8.0, high[0]["feedback"]   # high, not low
+    for node in ("straight_in/seated/touch_b_again/seated_b", "straight_in/seated/touch_b_again/level",
+                 "straight_in/seated/touch_b_again"):
+        assert _events(result, node, "SUCCESS"), (node, result.message)
+    # nothing after it ran: no tamp, no search, no jam recovery
+    assert not [e for e in result.events if any(k in e["node"] for k in ("tamp_and_check", "find_and_reinsert", "recover_jam"))]
     _assembled(result)
 
 

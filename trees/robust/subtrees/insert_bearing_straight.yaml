@@ -1,10 +1,12 @@
 # The robust bearing's insertion (trees/robust/bearing.yaml): straight down over the probed
 # hole centre, touch (2 N), settle and bias, push to 20 N, release and retract; then the seat
 # check (subtrees/check_bearing_seat.yaml); when it found flange a seated and b high, b touched
-# again; only when that fails too two tamps at 30 N (8 mm to +X, to -X) and the check again. Fails when the second check fails, and at once,
-# over the hole, when the fingers are not closed on the bearing (holds). Needs the
+# again; only when that fails too two tamps at 30 N (8 mm to +X, to -X) and the check again.
+# Fails when the second check fails, and at once, over the hole, when the fingers are not closed
+# on the bearing (holds). Needs the
 # bearing held (Pickpart with pick_depth_m -0.006: the TCP 6 mm above the flange top) and
-# writes what the check writes ({/plate_touch}, {/flange_touch_a}, {/flange_touch_b}).
+# writes what the check writes ({/plate_touch}, {/flange_touch_a}, {/flange_touch_b}; the second
+# touch of b writes {/flange_touch_b} again), having removed those of an earlier insertion.
 subtree: insert_bearing_straight
 include: [check_bearing_seat.yaml]
 ports:
@@ -46,6 +48,11 @@ root:
           do: {MoveRel: {name: down, axis: -z, distance_m: 0.02, speed_mps: 0.01}}
       - SetGripperOpen: {name: release, width_m: 0.060}
       - MoveRel: {name: retract, delta_m: [0, 0, 0.04], speed_mps: 0.25, accel_mps2: 1.2}
+      # the check's entries from an earlier insertion in this trial (the first one's, when a
+      # re-picked bearing goes in again) must not stand in for a reading this check did not take
+      - UnsetBlackboard: {name: forget_plate, key: "@plate_touch"}
+      - UnsetBlackboard: {name: forget_a, key: "@flange_touch_a"}
+      - UnsetBlackboard: {name: forget_b, key: "@flange_touch_b"}
       # check first; tamp only a bearing the check did not find seated, and check
       # again. Held to 0.7 mm above its seat and released there, the bearing is
       # seated by the push in most trials (all 96 assembled bearings of 100 at
@@ -77,6 +84,10 @@ root:
                 children:
                   - HeightAbove: {name: a_seated, pose: "{/flange_touch_a}", reference: "{/plate_touch}",
                                   expected_m: 0.006, tolerance_m: 0.0004}
+                  # and b high, by 0.4-2.0 mm (6.4-8.0 mm over the plate: the 12 read 6.40-6.68):
+                  # not a check that failed only on its level, nor a flange b standing far up
+                  - HeightAbove: {name: b_high, pose: "{/flange_touch_b}", reference: "{/plate_touch}",
+                                  expected_m: 0.0072, tolerance_m: 0.0008}
                   - MoveAbs: {name: over_b, pose: "{hole_pose}", offset_m: [0, 0.012, 0], offset_z_m: 0.045, speed_mps: 0.25}
                   - until:
                       name: to_b
