@@ -409,12 +409,30 @@ def build_board(spec: mujoco.MjSpec, task: str, rng: np.random.Generator,
         ring = [g for g in geoms[name] if "_ring_" in g]
         return [g for i, g in enumerate(ring) if i % every == 0] + [g for g in geoms[name] if "_ring_" not in g]
 
+    # the bearing with its flange as a prism (parts.bearing.collision_segments): the board and
+    # the tray meet the prism, through pairs only, and never the flange's cylinder, which the
+    # pads meet (sim/parts.add_bearing says why)
+    bearing_seat = "bearing" in parts and bool(geoms["bearing_seat"])
+
+    def part_geoms(name: str) -> list[str]:
+        if name == "bearing":
+            if bearing_seat:
+                return [g for g in geoms["bearing"] if g != "bearing_flange"] + geoms["bearing_seat"]
+            return geoms["bearing"]
+        return support(name)
+
     for name in parts:
-        pg = geoms[name] if name == "bearing" else support(name)
-        if name != "bearing":
+        pg = part_geoms(name)
+        if name != "bearing" or bearing_seat:
             spec.add_exclude(bodyname1=name, bodyname2="tray_body")
         add_group("part_plate", pg if name != "nut" else geoms[name], plate_top)
         add_group("part_tray", pg, geoms["tray"])
+    if bearing_seat:
+        # the board's other features take part_plate's entry (mu 0.30, as pulley_board's): a new
+        # friction group would add a jitter draw and shift every later random draw of every task
+        spec.add_exclude(bodyname1="bearing", bodyname2="board")
+        add_group("part_plate", part_geoms("bearing"), geoms["washer"] + geoms["stud_thread"]
+                  + geoms["stud_lip"] + geoms["standoff"] + geoms["shaft"])
     if "pulley" in parts:
         spec.add_exclude(bodyname1="pulley", bodyname2="board")
         add_group("pulley_board", support("pulley"), geoms["washer"] + geoms["stud_thread"] + geoms["stud_lip"]

@@ -326,16 +326,44 @@ def _set_inertia(body, mass: float, com_z: float, r_outer: float, r_inner: float
     body.inertia = [ixx, ixx, izz]
 
 
+def add_polygon_prism_mesh(spec: mujoco.MjSpec, name: str, radius: float, height: float, segments: int) -> str:
+    """A convex n-gon prism standing in for a cylinder in the collider, bottom face at z = 0.
+
+    The vertices lie on radius / ((1 + cos(pi/n)) / 2), so the prism's extent in any horizontal
+    direction stays within +-(1 - cos(pi/n)) / 2 x radius of the cylinder's (2.7 um for an 18 mm
+    radius at n = 128)."""
+    if segments < 16:
+        raise ValueError(f"{name}: a prism standing in for a cylinder needs at least 16 sides, got {segments}")
+    r_v = radius / ((1.0 + math.cos(math.pi / segments)) / 2.0)
+    return add_frustum_mesh(spec, name, r_v, r_v, height, segments)
+
+
 def add_bearing(spec, body, cfg: dict, contact: ContactParams, geoms: GeomSet) -> dict:
-    """Flanged bearing housing; ``chamfer_m`` > 0 puts a 45 deg chamfer on its lower edge."""
+    """Flanged bearing housing; ``chamfer_m`` > 0 puts a 45 deg chamfer on its lower edge.
+
+    Roles: ``bearing`` (what the finger pads meet: the housing, its chamfer and the flange as a
+    cylinder, whose round rim the pads' Hertz contact was derived for) and ``bearing_seat`` (the
+    flange as an n-gon prism, ``collision_segments``, for what the flange rests on: plate, tray,
+    washer). With ``collision_segments`` > 0 the housing is an n-gon prism too. Why: MuJoCo 4.0's
+    multi-point CCD gives a cylinder's flat face lying on a box a phantom contact millimetres
+    deep on the box's side face (docs/bench-tests.md "Phantom contacts and rattle"); a mesh
+    prism on the same boxes gets none.
+    """
     r_body = cfg["body_diameter_m"] / 2.0
     l_body = cfg["body_length_m"]
     r_fl = cfg["flange_diameter_m"] / 2.0
     t_fl = cfg["flange_thickness_m"]
     c = float(cfg.get("chamfer_m", 0.0))
+    n_poly = int(cfg.get("collision_segments", 0))
     straight = l_body - c
-    _geom(body, "bearing_body", mujoco.mjtGeom.mjGEOM_CYLINDER, [r_body, straight / 2.0], [0, 0, -straight / 2.0],
-          rgba=RGBA_STEEL, contact=contact)
+    if n_poly:
+        mesh = add_polygon_prism_mesh(spec, "bearing_body_mesh", r_body, straight, n_poly)
+        g = _geom(body, "bearing_body", mujoco.mjtGeom.mjGEOM_MESH, [], [0, 0, -straight],
+                  rgba=RGBA_STEEL, contact=contact)
+        g.meshname = mesh
+    else:
+        _geom(body, "bearing_body", mujoco.mjtGeom.mjGEOM_CYLINDER, [r_body, straight / 2.0], [0, 0, -straight / 2.0],
+              rgba=RGBA_STEEL, contact=contact)
     if c > 0:
         mesh = add_frustum_mesh(spec, "bearing_chamfer_mesh", r_body - c, r_body, c, int(cfg.get("chamfer_segments", 32)))
         g = _geom(body, "bearing_chamfer", mujoco.mjtGeom.mjGEOM_MESH, [], [0, 0, -l_body],
@@ -346,6 +374,16 @@ def add_bearing(spec, body, cfg: dict, contact: ContactParams, geoms: GeomSet) -
           rgba=RGBA_STEEL, contact=contact)
     geoms.add("bearing", "bearing_body")
     geoms.add("bearing", "bearing_flange")
+    if n_poly:
+        # the flange as the board and the tray meet it: explicit pairs only (contype 0), in
+        # group 3 so that the cameras, which render groups 0-2, see the round flange
+        mesh = add_polygon_prism_mesh(spec, "bearing_seat_mesh", r_fl, t_fl, n_poly)
+        g = _geom(body, "bearing_seat", mujoco.mjtGeom.mjGEOM_MESH, [], [0, 0, 0], rgba=RGBA_STEEL,
+                  contact=contact, group=3)
+        g.meshname = mesh
+        g.contype = 0
+        g.conaffinity = 0
+        geoms.add("bearing_seat", "bearing_seat")
     # the bore of the bearing, for the camera only
     _geom(body, "bearing_bore_visual", mujoco.mjtGeom.mjGEOM_CYLINDER, [cfg["bore_diameter_m"] / 2.0, 0.0002],
           [0, 0, t_fl + 0.0002], rgba=RGBA_DARK, collide=False)

@@ -51,9 +51,12 @@ def jammed_seed(repo_root):
     # 4 Nm; 6 ends in the safety layer's 6 Nm stop during the rocking). With the grasp check
     # after the pick (852a250) 7 and 8 recovered, 3, 5 and 6 stopped at 4 Nm, and 1, 4 and 9 were
     # 11-17 mm up after the recovery; with its touch at 2 N (885608f) of seeds 1 and 3-25 only
-    # 14, 16 and 21 recover (11 stop rocking at 4 Nm, 10 end 9-18 mm up). Which forced seeds
-    # recover moves with every change to the cell or the tree; the rate is the campaigns' (README)
-    return _forced(repo_root, "bearing", 14, off)
+    # 14, 16 and 21 recover (11 stop rocking at 4 Nm, 10 end 9-18 mm up). Just before the bearing's
+    # prisms (ca6f3b6) 6, 7, 14 and 21 did; on the prisms (2026-12-25, docs/bench-tests.md
+    # "Phantom contacts and rattle") 5, 7 and 22 do (6 stop rocking at 4 Nm, 15 end 15-19 mm up).
+    # Which forced seeds recover moves with every change to the cell or the tree; the rate is the
+    # campaigns' (README)
+    return _forced(repo_root, "bearing", 7, off)
 
 
 @pytest.fixture(scope="module")
@@ -170,12 +173,12 @@ def test_robust_pulley_finds_a_dropped_pulley_picks_it_again_and_seats_it(droppe
 
 
 def test_robust_bearing_touches_flange_b_again_before_it_tamps(repo_root):
-    """Development seed 793604: released 0.5 mm high, the bearing is pushed home by the first
-    check's own touch of flange b, which reads the height where its 2 N guard tripped, before the
-    push; flange a, touched next, reads seated. Flange b touched again reads seated too, and the
+    """Development seed 793616 (793604 until the bearing met the board through prisms,
+    2026-12-25): the first check reads flange b 0.64 mm high, where its 2 N guard tripped, before
+    the push, and flange a, touched next, seated. Flange b touched again reads seated too, and the
     bearing is verified without a tamp (docs/trees.md, "Bearing: the check's own touch seats many
-    of the bearings it then fails")."""
-    result = _forced(repo_root, "bearing", 793604, [])
+    of the bearings it then fails", traced on 793645 before the prisms)."""
+    result = _forced(repo_root, "bearing", 793616, [])
     assert _events(result, "straight_in/seated/check/seated_a", "SUCCESS"), result.message
     high = _events(result, "straight_in/seated/check/seated_b", "FAILURE")
     assert high, result.message

@@ -13,13 +13,12 @@ solver:
   impratio: 10
   multiccd: true               # several contacts per convex pair (flat faces on boxes)
   ccd_tolerance: 1.0e-6        # the convex collider's (GJK/EPA) stopping tolerance, m: MuJoCo's
-                               # default. A known defect at it (docs/bench-tests.md "Phantom
-                               # contacts and rattle"): a flange lying flat on the plate can get a
-                               # phantom contact millimetres deep on a plate box's side face, which
-                               # kicks the bearing sideways; none at 1e-7 or finer. Kept, because
-                               # at 1e-7 and finer two jams the hand calculations say must hold
-                               # unwind (the released cocked pulley, unless noslip runs ~30
-                               # iterations; the bearing dropped 3 deg tilted, even then)
+                               # default. At it a cylinder's flat face on a box can get a phantom
+                               # contact millimetres deep on the box's side face (docs/bench-tests.md
+                               # "Phantom contacts and rattle"), so the bearing meets the board
+                               # through prisms (parts.bearing.collision_segments). Kept, because at
+                               # 1e-7 and finer the released cocked pulley's jam, which the hand
+                               # calculation says must hold, unwinds unless noslip runs ~30 iterations
   ccd_tolerance_by_task: {}    # per task (bearing, pulley, nut, all), overriding the above
   noslip_iterations: 3         # without it MuJoCo's soft friction lets a wedged bearing creep
                                # into the hole within ~10 s of release (tried: 2 deg wedge,
@@ -105,6 +104,11 @@ parts:
     chamfer_m: 0.0005          # 45 deg lead-in chamfer on the housing's lower edge (chosen:
                                # a usual C0.5 on a housing's fit diameter; not in the paper)
     chamfer_segments: 32       # the chamfer frustum's sides (inscribed in the 18 mm radius)
+    collision_segments: 128    # the housing, and the flange where the board and tray meet it, as
+                               # 128-gon prisms (the pads meet the round flange): cylinders get
+                               # phantom contacts on boxes at ccd_tolerance 1e-6 (docs/bench-tests.md
+                               # "Phantom contacts and rattle"). A choice: 64 had none either. 0:
+                               # the cylinders, as before 2026-12-25
   pulley:                      # MBRFA30-2-P6 (aluminium), bore P6
     outer_diameter_m: 0.032
     width_m: 0.010             # chosen: the bore length

@@ -2,23 +2,22 @@
 contacts and rattle"): a bearing lying flat on its flange must get only the contacts its
 geometry has.
 
-MuJoCo's convex collider (GJK/EPA with multi-point contacts) stops at ``ccd_tolerance``
-(default 1e-6 m). This board's contact depths at rest are 1-10 um and its radial clearances
-10-60 um, so at the default the collider can pick the wrong face of a box: a flange lying
-flat on the plate got a contact 4.2 mm deep on the side face of a plate box (trial seed 770001,
-t = 14.864 s, while the fingers opened over a seated bearing), which kicked the bearing 0.8 mm
-sideways in 2 ms. board.yaml keeps MuJoCo's default for every scene, because at 1e-7 and finer two jams that the
-hand calculations say must hold unwind: the released cocked pulley (test_bench_jams) unless
-noslip runs ~30 iterations, and the bearing dropped 3 deg tilted into the hole (test_outcome)
-even then. So the phantom test is a strict xfail: it documents the defect and fails (XPASS)
-once the setting changes. ``solver.ccd_tolerance_by_task`` can set one scene finer.
-Board-only scenes (no arm, no hand).
+MuJoCo 4.0's convex collider (GJK/EPA with multi-point contacts), given a cylinder's flat face
+lying on a box, can put the contact on the box's side face: a flange lying flat on the plate
+got a contact 4.2 mm deep on the side face of a plate box (trial seed 770001, t = 14.864 s,
+while the fingers opened over a seated bearing), which kicked the bearing 0.8 mm sideways in
+2 ms. At a finer ``ccd_tolerance`` (1e-7) the cylinder gets none, but two jams unwind there.
+So the bearing meets the board through n-gon prisms (board.yaml
+``parts.bearing.collision_segments``; sim/parts.add_bearing): the same poses get no phantom at
+MuJoCo's default tolerance, which the board keeps. ``collision_segments: 0`` gives the old
+cylinders, for the record. Board-only scenes (no arm, no hand).
 """
 
 from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -40,12 +39,15 @@ def _bearing_contacts(s: Bench) -> list[tuple[float, str, str]]:
     return out
 
 
-def _rested_bearing() -> tuple[Bench, np.ndarray]:
-    s = Bench("bearing")
+def _rested_bearing(config: dict | None = None) -> tuple[Bench, np.ndarray]:
+    s = Bench("bearing", config=config)
     hole = s.info.truth["hole"].position
     s.set_free("bearing", hole + np.array([0.0, 0.0, CFG["parts"]["bearing"]["body_length_m"] + 0.0005]), np.eye(3))
     s.step(500)                       # drops in and settles on its flange
     return s, s.pose("bearing")[0]
+
+
+CYLINDERS = {"parts": {"bearing": {"collision_segments": 0}}}
 
 
 def _flat_seated_poses(s: Bench, rest: np.ndarray, n: int) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -71,27 +73,61 @@ def _deepest(s: Bench, poses, tolerance: float) -> np.ndarray:
     return np.array(deepest)
 
 
-def test_a_finer_collider_tolerance_removes_the_phantoms():
-    """1500 flat seated poses: at MuJoCo's default 1e-6 (MuJoCo 4.0; pyproject pins the minor
-    version) some get a contact millimetres deep; at 1e-7 none, and the real ones are a few um."""
-    s, rest = _rested_bearing()
+def test_a_cylinder_flange_gets_phantoms_that_a_finer_tolerance_removes():
+    """The defect, for the record: the bearing as cylinders (``collision_segments: 0``), 1500
+    flat seated poses: at MuJoCo's default 1e-6 (MuJoCo 4.0; pyproject pins the minor version)
+    some get a contact millimetres deep; at 1e-7 none, and the real ones are a few um."""
+    s, rest = _rested_bearing(CYLINDERS)
+    assert s.m.geom("bearing_flange").type == mujoco.mjtGeom.mjGEOM_CYLINDER
     poses = _flat_seated_poses(s, rest, 1500)
     at_default = _deepest(s, poses, MUJOCO_DEFAULT_CCD_TOLERANCE)
-    assert (at_default < -PHANTOM_M).sum() >= 1, "no phantom at MuJoCo's default: is the xfail below still true?"
+    assert (at_default < -PHANTOM_M).sum() >= 1, "no phantom for the cylinders at MuJoCo's default: " \
+                                                  "has MuJoCo's collider changed?"
     assert at_default.min() < -1e-3
     finer = _deepest(s, poses, 1e-7)
     assert (finer < -PHANTOM_M).sum() == 0, f"phantom contacts as deep as {finer.min() * 1e3:.2f} mm at 1e-7"
     assert finer.min() > -2e-5
 
 
-@pytest.mark.xfail(strict=True, reason="board.yaml keeps MuJoCo's ccd_tolerance 1e-6: a finer one unwinds "
-                                       "two jams (module docstring)")
 def test_flat_seated_bearing_gets_no_phantom_contact():
+    """The board's own bearing (prisms where it meets the board) on the same 1500 poses, at the
+    board's tolerance: no contact deeper than 0.1 mm, the deepest a few um (as the cylinder's
+    at 1e-7)."""
     s, rest = _rested_bearing()
+    assert s.m.geom("bearing_seat").type == mujoco.mjtGeom.mjGEOM_MESH
     tol = float(CFG["solver"]["ccd_tolerance_by_task"].get("bearing", CFG["solver"]["ccd_tolerance"]))
     assert s.m.opt.ccd_tolerance == tol
     at_board = _deepest(s, _flat_seated_poses(s, rest, 1500), tol)
     assert (at_board < -PHANTOM_M).sum() == 0, f"phantom contacts as deep as {at_board.min() * 1e3:.2f} mm"
+    assert at_board.min() > -2e-5
+
+
+def test_the_pads_meet_the_round_flange_and_the_board_meets_the_prism():
+    """The finger pads' Hertz contact and torsional friction were derived for the flange's
+    round rim (docs/bench-tests.md "Grasp"): the pads have pairs with the cylinder and none with
+    the prism, which meets the plate and the tray through pairs only; the cylinder never meets
+    the board or the tray."""
+    from sim.hal import SimHAL
+
+    hal = SimHAL("bearing", seed=0)
+    try:
+        m = hal.scene.model
+        name = lambda g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g))
+        pairs = {(name(a), name(b)) for a, b in zip(m.pair_geom1, m.pair_geom2)}
+        partners = lambda geom: {b if a == geom else a for a, b in pairs if geom in (a, b)}
+        pads = set(hal.scene.board_info.finger_geoms)
+        assert pads and pads <= partners("bearing_flange")
+        assert not pads & partners("bearing_seat")
+        assert {"plate_front", "plate_corner_0"} <= partners("bearing_seat")
+        assert not partners("bearing_flange") - pads
+        seat = m.geom("bearing_seat")
+        assert seat.contype == 0 and seat.conaffinity == 0 and seat.group == 3
+        # the dynamic mechanism: the bearing is excluded from the board and the tray bodies
+        bodies = {(int(e) >> 16, int(e) & 0xFFFF) for e in m.exclude_signature}
+        b, board, tray = (m.body(n).id for n in ("bearing", "board", "tray_body"))
+        assert (min(b, board), max(b, board)) in bodies and (min(b, tray), max(b, tray)) in bodies
+    finally:
+        hal.close()
 
 
 def test_the_cell_scenes_collide_at_their_tasks_tolerance():

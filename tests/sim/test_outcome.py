@@ -148,12 +148,17 @@ def test_bearing_seated_is_a_success_and_beside_the_hole_is_missed_hole():
 
 
 def test_bearing_dropped_tilted_into_the_hole_wedges_as_jammed():
+    """Tilted 6 deg with its housing 2 mm into the hole, let go: it locks across the hole
+    (two-point contact from l = (D - d cos t) / sin t ~ 3.8 mm, the drawer rule's l < mu D =
+    10.8 mm) and stays. In the bench grid of docs/bench-tests.md "Jams" every 6 deg case jammed,
+    pushed or not; a 3 deg one, which this test used until the bearing met the board through
+    prisms, jammed or seated by the push and the depth."""
     b = Board("bearing")
     hole = b.info.truth["hole"].position
-    th = math.radians(3.0)
+    th = math.radians(6.0)
     rot = rpy_to_matrix(0.0, th, 0.0)
-    # housing 4 mm into the hole: still clear (36 cos + 4 sin < 36.2 mm); the lock is at ~4.8 mm
-    pos = hole + rot @ np.array([0, 0, 0.010]) + np.array([0, 0, -0.004 + 0.018 * math.sin(th)])
+    # housing 2 mm into the hole: still clear (36 cos + 2 sin < 36.2 mm)
+    pos = hole + rot @ np.array([0, 0, 0.010]) + np.array([0, 0, -0.002 + 0.018 * math.sin(th)])
     b.place("bearing", pos, rot)
     out = b.settle(1500)
     assert out["failure_mode"] == "jammed", out
