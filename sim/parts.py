@@ -330,8 +330,8 @@ def add_polygon_prism_mesh(spec: mujoco.MjSpec, name: str, radius: float, height
     """A convex n-gon prism standing in for a cylinder in the collider, bottom face at z = 0.
 
     The vertices lie on radius / ((1 + cos(pi/n)) / 2), so the prism's extent in any horizontal
-    direction stays within +-(1 - cos(pi/n)) / 2 x radius of the cylinder's (2.7 um for an 18 mm
-    radius at n = 128)."""
+    direction stays within +-radius (1 - cos(pi/n)) / (1 + cos(pi/n)) ~ radius (pi/n)^2 / 4 of
+    the cylinder's (2.7 um for an 18 mm radius at n = 128, 10.8 um at 64)."""
     if segments < 16:
         raise ValueError(f"{name}: a prism standing in for a cylinder needs at least 16 sides, got {segments}")
     r_v = radius / ((1.0 + math.cos(math.pi / segments)) / 2.0)
@@ -343,8 +343,8 @@ def add_bearing(spec, body, cfg: dict, contact: ContactParams, geoms: GeomSet) -
 
     Roles: ``bearing`` (what the finger pads meet: the housing, its chamfer and the flange as a
     cylinder, whose round rim the pads' Hertz contact was derived for) and ``bearing_seat`` (the
-    flange as an n-gon prism, ``collision_segments``, for what the flange rests on: plate, tray,
-    washer). With ``collision_segments`` > 0 the housing is an n-gon prism too. Why: MuJoCo 4.0's
+    flange as an n-gon prism, ``collision_segments``, for the board and the tray: plate, tray,
+    washer, stud, shaft, standoffs). With ``collision_segments`` > 0 the housing is an n-gon prism too. Why: MuJoCo 4.0's
     multi-point CCD gives a cylinder's flat face lying on a box a phantom contact millimetres
     deep on the box's side face (docs/bench-tests.md "Phantom contacts and rattle"); a mesh
     prism on the same boxes gets none.

@@ -107,8 +107,10 @@ parts:
     collision_segments: 128    # the housing, and the flange where the board and tray meet it, as
                                # 128-gon prisms (the pads meet the round flange): cylinders get
                                # phantom contacts on boxes at ccd_tolerance 1e-6 (docs/bench-tests.md
-                               # "Phantom contacts and rattle"). A choice: 64 had none either. 0:
-                               # the cylinders, as before 2026-12-25
+                               # "Phantom contacts and rattle"). 64 had none either, but stands
+                               # +-10.8 um off the radius, more than the fit's 4.5 um smallest
+                               # radial clearance; 128: +-2.7 um. 0: the cylinders, as before
+                               # 2026-12-25
   pulley:                      # MBRFA30-2-P6 (aluminium), bore P6
     outer_diameter_m: 0.032
     width_m: 0.010             # chosen: the bore length

@@ -6,7 +6,8 @@ MuJoCo 4.0's convex collider (GJK/EPA with multi-point contacts), given a cylind
 lying on a box, can put the contact on the box's side face: a flange lying flat on the plate
 got a contact 4.2 mm deep on the side face of a plate box (trial seed 770001, t = 14.864 s,
 while the fingers opened over a seated bearing), which kicked the bearing 0.8 mm sideways in
-2 ms. At a finer ``ccd_tolerance`` (1e-7) the cylinder gets none, but two jams unwind there.
+2 ms. At a finer ``ccd_tolerance`` (1e-7) the cylinder gets none, but the released cocked
+pulley's jam unwinds there.
 So the bearing meets the board through n-gon prisms (board.yaml
 ``parts.bearing.collision_segments``; sim/parts.add_bearing): the same poses get no phantom at
 MuJoCo's default tolerance, which the board keeps. ``collision_segments: 0`` gives the old

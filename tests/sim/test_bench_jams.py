@@ -93,8 +93,9 @@ def test_wedged_bearing_does_not_creep_for_10_s():
     # the wedge sits where the geometry says: the housing spans the hole at l below the hole's
     # top edge (sharp edges); the top contact is under the hole's C0.3 break and the low one at
     # the top of the housing's C0.5, so the (virtual, sharp) low corner is ~0.8 mm deeper still.
-    # Measured 5.0 mm against 3.5 + 0.8 = 4.3 mm: the band allows 1 mm for the contact softness
-    # and the chamfers' exact contact points
+    # Measured 4.55 mm at 7.8 deg against 3.31 + 0.8 mm on the bearing's prisms (5.0 mm at 8.5 deg
+    # against 3.5 + 0.8 mm on the cylinders before 2026-12-25): the band allows 1 mm for the
+    # contact softness and the chamfers' exact contact points
     l_calc = _wedge_depth_m(_tilt_deg(r1), sizes["hole_diameter"], sizes["bearing_housing_od"])
     c = s.info.config["board"]["hole"]["edge_chamfer_m"] + s.info.config["parts"]["bearing"]["chamfer_m"]
     lowest = out["details"]["lowest_point_below_plate_m"]
