@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 from hal.types import rpy_to_matrix
+from sim.parts import add_frustum_mesh, add_polygon_prism_mesh
 
 from test_bench_jams import CFG, Bench
 
@@ -167,3 +168,82 @@ def test_a_bad_tolerance_entry_is_refused_with_its_key():
         cfg = {**CFG, "solver": {**CFG["solver"], **bad}}
         with pytest.raises(BoardConfigError, match=words.replace(".", r"\.")):
             apply_solver_settings(mujoco.MjSpec(), cfg, task="bearing")
+
+
+# --- the same census on the other kinds of flat contact in the cell, in scenes of their own ------
+
+def _scene(base: str, part: str) -> tuple[mujoco.MjModel, mujoco.MjData, float]:
+    """A static ``base`` and a free ``part`` resting on it (the part's frame at its lower face);
+    returns the model, the data and the height at which the part touches."""
+    spec = mujoco.MjSpec()
+    spec.option.ccd_tolerance = MUJOCO_DEFAULT_CCD_TOLERANCE   # multi-point CCD is MuJoCo 4's default
+    w = spec.worldbody
+    if base == "tile_edge":     # a plate tile whose inner face lies 4.2 mm inside the part's rim
+        w.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.0208, 0.04, 0.003], pos=[0, -0.0608, -0.003])
+        top = 0.0
+    elif base == "washer":      # the M12 washer's cap (board.yaml board.washer)
+        w.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.012, 0.00125, 0], pos=[0, 0, -0.00125])
+        top = 0.0
+    else:                       # the 6 mm shaft, standing
+        w.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.003, 0.026, 0], pos=[0, 0, 0.026])
+        top = None
+    b = w.add_body(name="part")
+    b.add_freejoint()
+    if part == "flange_cylinder":
+        b.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.025, 0.003, 0], pos=[0, 0, 0.003])
+    elif part == "flange_prism":
+        b.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=add_polygon_prism_mesh(spec, "seat", 0.025, 0.006, 128))
+    elif part == "nut_prism":   # the nut's hex prism, 19 mm across the flats
+        r = 0.0095 / math.cos(math.pi / 6.0)
+        b.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=add_frustum_mesh(spec, "hex", r, r, 0.010, 6))
+    else:                       # the pulley's bore: 32 boxes around 6.014 mm, out to 16 mm
+        n, r_in, r_out = 32, 0.006014 / 2.0, 0.016
+        half_t = 1.1 * r_out * math.tan(math.pi / n)
+        for k in range(n):
+            a = 2.0 * math.pi * k / n
+            rm = (r_in + r_out) / 2.0
+            b.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[(r_out - r_in) / 2.0, half_t, 0.005],
+                       pos=[rm * math.cos(a), rm * math.sin(a), 0.005], quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)])
+    m = spec.compile()
+    return m, mujoco.MjData(m), top
+
+
+def _census(m: mujoco.MjModel, d: mujoco.MjData, top, n: int = 1500) -> np.ndarray:
+    """As the board's census: any yaw, level to 0.002 deg, offsets within 40 um (the bore: within
+    its 7 um clearance, anywhere along the shaft), from 2 um lower to 0.5 um higher than touching."""
+    rng = np.random.default_rng(0)
+    deepest = []
+    for _ in range(n):
+        if top is None:
+            c, a = 7e-6 * math.sqrt(rng.uniform()), rng.uniform(-math.pi, math.pi)
+            pos = [c * math.cos(a), c * math.sin(a), rng.uniform(0.0, 0.04)]
+        else:
+            off = rng.uniform(-4e-5, 4e-5, 2)
+            pos = [off[0], off[1], top + rng.uniform(-2e-6, 5e-7)]
+        q = np.zeros(4)
+        mujoco.mju_euler2Quat(q, np.array([*rng.normal(0.0, math.radians(0.002), 2), rng.uniform(-math.pi, math.pi)]), "xyz")
+        d.qpos[:3], d.qpos[3:7] = pos, q
+        mujoco.mj_forward(m, d)
+        deepest.append(min((d.contact[i].dist for i in range(d.ncon)), default=0.0))
+    return np.array(deepest)
+
+
+@pytest.mark.parametrize("base, part, phantoms", [
+    ("tile_edge", "flange_cylinder", True),    # the defect, reproduced outside the board
+    ("tile_edge", "flange_prism", False),      # the bearing's seat as built
+    ("washer", "nut_prism", False),            # a nut resting on the washer
+    ("washer", "flange_cylinder", False),      # a cylinder's face on a cylinder's cap
+    ("shaft", "pulley_bore", False),           # the pulley's bore boxes around the shaft
+])
+def test_the_census_finds_the_cylinder_on_a_box_and_no_other_flat_pair_of_the_cell(base, part, phantoms):
+    """MuJoCo's collider, outside the board, on each kind of flat contact the cell's moving parts
+    make: only a cylinder's flat face on a box gets phantoms (so the census can find them), and
+    neither the prism on that box, nor a nut or a cylinder on the washer's cap, nor the pulley's
+    bore boxes around the shaft does."""
+    deepest = _census(*_scene(base, part))
+    found = int((deepest < -PHANTOM_M).sum())
+    if phantoms:
+        assert found >= 1 and deepest.min() < -1e-3, f"{part} on {base}: no phantom (has MuJoCo's collider changed?)"
+    else:
+        assert found == 0, f"{part} on {base}: {found} of {deepest.size} poses with a phantom, to {deepest.min() * 1e3:.2f} mm"
+        assert deepest.min() > -2e-5
