@@ -413,6 +413,7 @@ def build_board(spec: mujoco.MjSpec, task: str, rng: np.random.Generator,
     # the tray meet the prism, through pairs only, and never the flange's cylinder, which the
     # pads meet (sim/parts.add_bearing says why)
     bearing_seat = "bearing" in parts and bool(geoms["bearing_seat"])
+    stud_and_washer = geoms["washer"] + geoms["stud_thread"] + geoms["stud_lip"]
 
     def part_geoms(name: str) -> list[str]:
         if name == "bearing":
@@ -431,12 +432,10 @@ def build_board(spec: mujoco.MjSpec, task: str, rng: np.random.Generator,
         # the board's other features take part_plate's entry (mu 0.30, as pulley_board's): a new
         # friction group would add a jitter draw and shift every later random draw of every task
         spec.add_exclude(bodyname1="bearing", bodyname2="board")
-        add_group("part_plate", part_geoms("bearing"), geoms["washer"] + geoms["stud_thread"]
-                  + geoms["stud_lip"] + geoms["standoff"] + geoms["shaft"])
+        add_group("part_plate", part_geoms("bearing"), stud_and_washer + geoms["standoff"] + geoms["shaft"])
     if "pulley" in parts:
         spec.add_exclude(bodyname1="pulley", bodyname2="board")
-        add_group("pulley_board", support("pulley"), geoms["washer"] + geoms["stud_thread"] + geoms["stud_lip"]
-                  + geoms["standoff"][:4])
+        add_group("pulley_board", support("pulley"), stud_and_washer + geoms["standoff"][:4])
     if "bearing" in parts:
         add_group("bearing_hole_wall", [g for g in geoms["bearing"] if g != "bearing_flange"], geoms["hole_wall"])
     if "pulley" in parts:

@@ -344,8 +344,8 @@ def add_bearing(spec, body, cfg: dict, contact: ContactParams, geoms: GeomSet) -
     Roles: ``bearing`` (what the finger pads meet: the housing, its chamfer and the flange as a
     cylinder, whose round rim the pads' Hertz contact was derived for) and ``bearing_seat`` (the
     flange as an n-gon prism, ``collision_segments``, for the board and the tray: plate, tray,
-    washer, stud, shaft, standoffs). With ``collision_segments`` > 0 the housing is an n-gon prism too. Why: MuJoCo 4.0's
-    multi-point CCD gives a cylinder's flat face lying on a box a phantom contact millimetres
+    washer, stud, shaft, standoffs). With ``collision_segments`` > 0 the housing is an n-gon
+    prism too. Why: MuJoCo 4.0's multi-point CCD gives a cylinder's flat face lying on a box a phantom contact millimetres
     deep on the box's side face (docs/bench-tests.md "Phantom contacts and rattle"); a mesh
     prism on the same boxes gets none.
     """

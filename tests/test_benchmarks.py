@@ -301,3 +301,14 @@ def test_touch_heights_groups_the_insertion_ends_by_the_first_check(tmp_path, ca
     assert "2 trials" in out, out
     assert "| passed | 1 | 0 | 0 | 1 | 11.80" in out and "| failed | 1 | 1 | 0 | 0 | 11.80" in out, out
     assert bench["main"]([str(tmp_path / "missing")]) == 2
+
+
+def test_bearing_drops_prints_the_grid_and_the_3_deg_drop(capsys):
+    """"bearing_drops.py" on a one-case grid, prisms only: it prints the tilt's count and the
+    3 deg drop's outcome and holding force."""
+    bench = _load("bearing_drops.py")
+    assert bench["main"](["--segments", "128", "--tilts-deg", "6", "--depths-mm", "2", "--pushes-n", "0",
+                          "--free-s", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "tilt 6 deg: " in out and "all: " in out, out
+    assert "3 deg, 4 mm in, let go: " in out and "summed normal force" in out, out
