@@ -153,6 +153,7 @@ class BoardInfo:
     geometry: dict = field(default_factory=dict, repr=False)
     pairs: list = field(default_factory=list, repr=False)        # names of the contact pairs
     stud_geoms: list = field(default_factory=list, repr=False)   # switched by the threading
+    stud_tooth_geoms: list = field(default_factory=list, repr=False)  # its lead-in and thread: where it catches
     skipped_pairs: list = field(default_factory=list, repr=False)  # missing finger geoms
     finger_geoms: tuple = ("finger_left_pad", "finger_right_pad")
     geom_names: dict = field(default_factory=dict, repr=False)  # the board's geoms by role
@@ -452,6 +453,8 @@ def build_board(spec: mujoco.MjSpec, task: str, rng: np.random.Generator,
             g.priority = 1
             g.condim = int(e["condim"])
             info.stud_geoms.append(gname)
+            if role == "stud_thread":
+                info.stud_tooth_geoms.append(gname)
     if "nut" in parts:
         add_group("nut_washer", geoms["nut"], geoms["washer"])
     add_finger_pairs(spec, info, finger_geoms)
@@ -509,7 +512,7 @@ class BoardRuntime:
                                                   "nut_minor_diameter_m": self.cfg["parts"]["nut"]["bore_diameter_m"],
                                                   "stud_major_diameter_m": self.cfg["board"]["stud"]["major_diameter_m"]},
                                     self.cfg["board"]["stud"]["pitch_m"],
-                                    "stud_tip", "washer_top", info.stud_geoms)
+                                    "stud_tip", "washer_top", info.stud_geoms, info.stud_tooth_geoms)
         self.body = {n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in info.part_bodies}
         self.site = {n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)
                      for n in ("hole_top", "shaft_top", "shaft_base", "stud_tip", "washer_top", "plate_top")}

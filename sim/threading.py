@@ -7,8 +7,11 @@ nut is free these are just a free body with extra bookkeeping. When the nut
 - sits on the stud's lead-in with its thread able to catch: axis within ``engage_offset_m``
   and ``engage_tilt_deg`` of the stud's axis (by default derived from the thread: the crest
   overlapping the stud's tooth all round, and its ends on a diameter within half a pitch
-  along the axis, ``engagement_window``), lower face between ``engage_height_m`` below and
-  ``engage_height_above_m`` above the stud tip, and
+  along the axis, ``engagement_window``), and touching the stud's lead-in or thread
+  (``engage_height_m: contact``, ``engagement_height``: a MuJoCo contact between the nut and
+  those geoms, not the lip on the tip; with numbers, the lower face between ``engage_height_m``
+  below and ``engage_height_above_m`` above the stud tip, the chosen window before 2026-12-25),
+  and
 - is turned clockwise (seen from above) by ``engage_turn_deg`` while it sits there, and
   far enough that its thread start (``nut_thread_start_rad``, drawn per trial) has come
   round to the stud's (up to one turn),
@@ -106,6 +109,37 @@ def add_nut_joints(spec: mujoco.MjSpec, nut_body, coupling_solref, coupling_soli
     eq.solimp = list(coupling_solimp)
 
 
+def engagement_height(cfg: dict) -> tuple[float, float] | None:
+    """How high on the stud the nut's thread can catch. ``contact`` (board.yaml's default): where
+    the nut touches the stud's lead-in or thread (``None`` here; NutThread reads MuJoCo's
+    contacts). Why: the nut's crest (the inner rim of its countersink, at D1) is what meets the
+    stud's tooth; coaxial and square it rests on that rim on the lead-in's cone (the cone is at
+    least as steep as the 90 deg countersink, so the gap between the two surfaces is least at the
+    rim), and a nut held above that contact by the fingers has nothing for its thread to catch on.
+    The lead-in is the chamfered teeth (the chamfer reaches below the thread's root, ISO 4753), so
+    touching it is touching the tooth; the raised lip on the tip is not.
+
+    Numbers ``engage_height_m`` (below the tip) and ``engage_height_above_m`` (above it) give the
+    window on the nut's lower face that was chosen until 2026-12-25 (0.002 and 0.0005 m); it let a
+    nut held 0.5 mm above the tip, its crest 1.6 mm clear of the tooth, catch."""
+    below = cfg.get("engage_height_m", "contact")
+    if isinstance(below, str) and below.strip().lower() == "contact":
+        above = cfg.get("engage_height_above_m")
+        if above is not None and not (isinstance(above, str) and above.strip().lower() == "contact"):
+            raise ValueError(f"threading.engage_height_above_m: {above!r} is a window's upper end, but "
+                             f"engage_height_m is 'contact' (no window); give both as numbers, or drop it")
+        return None
+    above = cfg.get("engage_height_above_m")
+    for key, v in (("engage_height_m", below), ("engage_height_above_m", above)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"threading.{key}: expected a number of metres (both engage_height_m and "
+                             f"engage_height_above_m), or 'contact' for both, got {v!r}")
+    if float(below) + float(above) <= 0.0:
+        raise ValueError(f"threading.engage_height_m / engage_height_above_m: the window "
+                         f"[-{below}, {above}] m about the stud tip is empty")
+    return float(below), float(above)
+
+
 def engagement_window(cfg: dict, pitch_m: float) -> tuple[float, float]:
     """The offset (m) and tilt (rad) of the nut's axis from the stud's within which its thread
     can catch. ``derived`` (board.yaml's default) takes them from the thread's geometry, with
@@ -165,6 +199,7 @@ class ThreadState:
     offset_vector_m: tuple = (math.nan, math.nan, math.nan)   # the lower face from the stud's axis, base frame
     height_above_tip_m: float = math.nan
     height_above_washer_m: float = math.nan
+    touching_tooth: bool = False    # a contact between the nut and the stud's lead-in or thread
     # the largest torque the seat (the nut's lower face on the washer) has carried while
     # engaged: what turning the nut down "to a seating torque" leaves (sim/outcome.py)
     peak_seat_torque_nm: float = 0.0
@@ -173,13 +208,18 @@ class ThreadState:
     squared: float = 1.0            # how far the locks have squared the nut since the catch (0..1)
     tilt_at_engage_rad: float = math.nan    # the nut's tilt and offset from the stud when it last caught
     offset_at_engage_m: float = math.nan
+    height_at_engage_m: float = math.nan    # ... and its lower face's height above the stud tip then
 
 
 class NutThread:
     """Runtime of the threading model. ``cfg``: board.yaml ``threading``; ``pitch_m`` of the stud."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, cfg: dict, pitch_m: float,
-                 stud_tip_site: str, washer_site: str, stud_geom_names: list[str]):
+                 stud_tip_site: str, washer_site: str, stud_geom_names: list[str],
+                 tooth_geom_names: list[str] | None = None):
+        """``stud_geom_names``: every stud geom (switched off while threaded); ``tooth_geom_names``:
+        those of its lead-in and thread, where the nut's thread can catch (by default all of
+        them: pass the board's so the lip on the tip does not count)."""
         self.cfg = cfg
         self.pitch = float(pitch_m)
         self.k = self.pitch / (2.0 * math.pi)
@@ -208,8 +248,15 @@ class NutThread:
         self.square_turns = float(self.square_turns)
         self._lock_from: dict[str, float] = {}   # lock targets at the catch (the nut's pose then)
         self._lock_to: dict[str, float] = {}     # ... and square to the stud
-        self.engage_below = float(cfg["engage_height_m"])
-        self.engage_above = float(cfg["engage_height_above_m"])
+        # how high the thread can catch: touching the lead-in or thread (None), or a window
+        self.engage_heights = engagement_height(cfg)
+        self._nut_geom = np.asarray(model.geom_bodyid) == self.body
+        self._tooth_geom = np.zeros(model.ngeom, dtype=bool)
+        for n in (stud_geom_names if tooth_geom_names is None else tooth_geom_names):
+            g = oid(mujoco.mjtObj.mjOBJ_GEOM, n)
+            if g < 0:
+                raise ValueError(f"NutThread: no stud geom {n!r} in the model")
+            self._tooth_geom[g] = True
         self.engage_turn = math.radians(float(cfg["engage_turn_deg"]))
         # where the nut's internal thread starts, about its axis from its placement frame
         self.thread_start = float(cfg.get("nut_thread_start_rad", 0.0))
@@ -263,11 +310,30 @@ class NutThread:
         s.offset_m = float(np.linalg.norm(radial))
         s.tilt_rad = float(math.acos(abs(c)))
         s.height_above_washer_m = float((p - data.site_xpos[self.washer_site]) @ axis_stud)
+        s.touching_tooth = self._touching_tooth(data)
+
+    def _touching_tooth(self, data: mujoco.MjData) -> bool:
+        """Is the nut in contact (distance <= 0) with the stud's lead-in or thread? From the
+        contacts MuJoCo found at the start of the last step."""
+        n = int(data.ncon)
+        if n == 0:
+            return False
+        g = data.contact.geom[:n]
+        a, b = g[:, 0], g[:, 1]
+        hit = ((self._nut_geom[a] & self._tooth_geom[b]) | (self._nut_geom[b] & self._tooth_geom[a]))
+        return bool(np.any(hit & (data.contact.dist[:n] <= 0.0)))
 
     def coaxial_on_tip(self) -> bool:
+        """Would the nut's thread catch if it were turned: its axis within the catch window of
+        the stud's, and touching the lead-in or thread (or, with numbers, its lower face in the
+        height window)."""
         s = self.state
-        return (s.offset_m <= self.engage_offset and s.tilt_rad <= self.engage_tilt
-                and -self.engage_below <= s.height_above_tip_m <= self.engage_above)
+        if not (s.offset_m <= self.engage_offset and s.tilt_rad <= self.engage_tilt):
+            return False
+        if self.engage_heights is None:
+            return s.touching_tooth
+        below, above = self.engage_heights
+        return -below <= s.height_above_tip_m <= above
 
     # switching ---------------------------------------------------------------------------
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -456,6 +522,7 @@ class NutThread:
         s.angle_at_engage_rad = q_rz
         s.tilt_at_engage_rad = s.tilt_rad
         s.offset_at_engage_m = s.offset_m
+        s.height_at_engage_m = s.height_above_tip_m
         s.seat_angle_rad = seat
         self._engage_height = s.height_above_tip_m
 
@@ -494,6 +561,7 @@ class NutThread:
             "nut_peak_seat_torque_nm": s.peak_seat_torque_nm,
             "nut_tilt_at_engage_rad": s.tilt_at_engage_rad,
             "nut_offset_at_engage_m": s.offset_at_engage_m,
+            "nut_height_at_engage_m": s.height_at_engage_m,  # its lower face above the stud tip then
             "nut_squared": s.squared,                     # 0..1: how far the locks squared it since the catch
-            "nut_in_catch_window": self.coaxial_on_tip(),  # would catch if turned (offset, tilt, height)
+            "nut_in_catch_window": self.coaxial_on_tip(),  # would catch if turned (offset, tilt, touching the tooth)
         }

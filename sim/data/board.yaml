@@ -207,8 +207,13 @@ threading:
   square_turns: 0.5            # once caught, the locks square the nut to the stud in proportion to
                                # the turn, over half a turn: the engaged arc reaches across the
                                # diameter (a geometric choice; linear, chosen). 0: at once, as before
-  engage_height_m: 0.0020      # ... nut bottom within 2 mm below / 0.5 mm above the stud tip,
-  engage_height_above_m: 0.0005
+  engage_height_m: contact     # ... touching the stud's lead-in or thread (a MuJoCo contact, not the
+                               # lip): its crest, the countersink's inner rim, rests on the lead-in's
+                               # cone, which is the chamfered teeth (sim/threading.py
+                               # engagement_height). Numbers (m, both keys) give a window on the
+                               # lower face, this far below the tip and engage_height_above_m above
+                               # it: until 2026-12-25 the chosen 0.0020 and 0.0005
+  engage_height_above_m: contact
   engage_turn_deg: 15.0        # ... while turned this far clockwise (threads catch) ...
   nut_thread_start_rad: 0.0    # ... and past the point where the nut's thread start meets the
                                # stud's: the nut's start angle from its placement x axis, drawn

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from sim.board import BoardRuntime, apply_solver_settings, build_board, load_board_config
-from sim.threading import engagement_window
+from sim.threading import engagement_height, engagement_window
 
 CFG = load_board_config()
 TH_SEAT = CFG["threading"]["seat_clearance_m"]
@@ -198,7 +198,7 @@ def _turn_cocked(tilt_rad: float, turns: float, start_rad: float = math.radians(
     friction slows it within the step: about 0.27 rad/s); once caught it is left to the thread.
     Returns the runtime, [(turns since the catch, tilt)] every 50 steps after it, the angle
     turned to the catch (None: never caught) and the nut's offset and height above the tip at
-    the end of the hold."""
+    the end of the hold, and whether it touched the lead-in then."""
     m, d, rt, th, nb = _nut_on_the_stud(start_rad, threading=threading)
     dof = m.jnt_dofadr[th.jnt["nut_rz"]]
     tilt_dofs = [m.jnt_dofadr[th.jnt[n]] for n in ("nut_rx", "nut_ry")]
@@ -215,7 +215,7 @@ def _turn_cocked(tilt_rad: float, turns: float, start_rad: float = math.radians(
         rt.before_step(m, d)
         mujoco.mj_step(m, d)
     th.measure(m, d)
-    held = (th.state.offset_m, th.state.height_above_tip_m)
+    held = (th.state.offset_m, th.state.height_above_tip_m, th.state.touching_tooth)
     log, caught_at = [], None
     q0 = float(d.qpos[th.qadr["nut_rz"]])
     for i in range(100000):
@@ -271,8 +271,8 @@ def test_a_nut_cocked_past_the_cross_threading_tilt_does_not_catch():
     catch it (cross-threading is not modelled: the paper saw none)."""
     m, d, rt, th0, nb = _nut_on_the_stud(0.0)
     th, log, caught_at, held = _turn_cocked(1.1 * th0.engage_tilt, 1.5)
-    # held inside the offset and height windows: the tilt alone keeps it from catching
-    assert held[0] < th.engage_offset and -th.engage_below <= held[1] <= th.engage_above, held
+    # held inside the offset window, touching the lead-in: the tilt alone keeps it from catching
+    assert held[0] < th.engage_offset and held[2], held
     assert not th.state.ever_engaged
 
 
@@ -300,3 +300,95 @@ def test_with_square_turns_0_a_cocked_nut_is_snapped_square_when_it_catches():
     early = [t for turn, t in log if 0.05 < turn < 0.2]
     assert early and max(early) < math.radians(0.1), math.degrees(max(early))
 
+
+
+# --- how high the thread catches (board.yaml threading.engage_height_m: contact) ---------------
+
+def _rest_height_on_the_lead_in_m(cfg=CFG) -> float:
+    """Hand calculation: a coaxial, square nut's lower face below the stud tip when it rests on
+    the lead-in. The lead-in is a cone from r_tip at the lip's foot (lip_h below the tip) out to
+    d / 2 over tip_chamfer_m, dr/dz = (d / 2 - r_tip) / tip_chamfer_m <= 1: at least as steep as
+    the 90 deg countersink (dr/dz = 1), so the gap between the two surfaces is least at the
+    countersink's inner rim, the crest at D1, which rests on the cone where its radius is D1 / 2.
+    The rim is c = (d_a - D1) / 2 above the face."""
+    st, nut = cfg["board"]["stud"], cfg["parts"]["nut"]
+    lo = lambda t: t["nominal_m"] + (t["lower_um"] + t["upper_um"]) / 2.0 * 1e-6  # noqa: E731  zone centre
+    d = lo(cfg["tolerances"]["stud_major_diameter"])
+    d1 = lo(cfg["tolerances"]["nut_minor_diameter"])
+    r_tip = st["tip_diameter_m"] / 2.0
+    slope = (d / 2.0 - r_tip) / st["tip_chamfer_m"]
+    c = (nut["countersink_diameter_m"] - d1) / 2.0
+    return -st["lip_height_m"] - (d1 / 2.0 - r_tip) / slope - c
+
+
+def _turn_held_at(lift_m: float, turns: float, threading: dict | None = None, start_rad: float = math.radians(90.0)):
+    """The nut settles coaxially on the lead-in, is then held square and coaxial ``lift_m`` above
+    where it rested (its slides and tilt hinges prescribed every step, as stiff fingers would) and
+    turned clockwise at 1 rad/s for ``turns`` turns. Returns the runtime, the rest height above
+    the tip, and the angle turned to the catch (None: never caught)."""
+    m, d, rt, th, nb = _nut_on_the_stud(start_rad, threading=threading)
+    mujoco.mj_forward(m, d)
+    tilt_dofs = [m.jnt_dofadr[th.jnt[n]] for n in ("nut_rx", "nut_ry")]
+    tilt_q = [th.qadr[n] for n in ("nut_rx", "nut_ry")]
+    for _ in range(300):
+        d.qpos[tilt_q] = 0.0
+        d.qvel[tilt_dofs] = 0.0
+        rt.before_step(m, d)
+        mujoco.mj_step(m, d)
+    th.measure(m, d)
+    rest = th.state.height_above_tip_m
+    slides = [th.qadr[n] for n in ("nut_x", "nut_y", "nut_z")]
+    slide_dofs = [m.jnt_dofadr[th.jnt[n]] for n in ("nut_x", "nut_y", "nut_z")]
+    held = d.qpos[slides].copy()
+    held[2] += lift_m          # the nut's placement frame is the world's, upright: its z is up
+    dof = m.jnt_dofadr[th.jnt["nut_rz"]]
+    q0 = float(d.qpos[th.qadr["nut_rz"]])
+    caught_at = None
+    while q0 - d.qpos[th.qadr["nut_rz"]] < turns * 2.0 * math.pi:
+        d.qvel[dof] = -1.0
+        if not th.state.engaged:
+            d.qpos[slides] = held
+            d.qvel[slide_dofs] = 0.0
+            d.qpos[tilt_q] = 0.0
+            d.qvel[tilt_dofs] = 0.0
+        rt.before_step(m, d)
+        mujoco.mj_step(m, d)
+        if th.state.ever_engaged and caught_at is None:
+            caught_at = q0 - float(d.qpos[th.qadr["nut_rz"]])
+    assert all(w.number == 0 for w in d.warning), "the simulation became unstable"
+    return th, rest, caught_at
+
+
+def test_a_nut_rests_on_the_lead_in_on_its_crest_and_catches_there():
+    """Set down coaxially, the nut rests with its countersink's inner rim on the lead-in's cone:
+    its lower face at the hand calculation's height (nominal board: 1.669 mm below the tip),
+    within the boxes' polygon error (0.05 mm); turned there it is touching the lead-in and catches
+    where its thread start meets the stud's (90 deg on)."""
+    th, rest, caught_at = _turn_held_at(0.0, 0.5)
+    assert rest == pytest.approx(_rest_height_on_the_lead_in_m(), abs=5e-5), (rest, _rest_height_on_the_lead_in_m())
+    assert caught_at is not None and math.degrees(caught_at) == pytest.approx(90.0, abs=3.0)
+    assert th.state.height_at_engage_m == pytest.approx(rest, abs=5e-5)
+
+
+def test_a_nut_held_clear_of_the_lead_in_does_not_catch_but_did_in_the_old_window():
+    """Held square and coaxial 0.3 mm above where it rests (its crest 0.3 mm clear of the tooth)
+    and turned 1.5 turns, past its thread start: nothing to catch on, no catch. The window chosen
+    before 2026-12-25 (lower face within 2 mm below / 0.5 mm above the tip) caught it anyway."""
+    th, rest, caught_at = _turn_held_at(0.0003, 1.5)
+    assert not th.state.touching_tooth
+    assert caught_at is None
+    th, rest, caught_at = _turn_held_at(0.0003, 1.5, threading={"engage_height_m": 0.002, "engage_height_above_m": 0.0005})
+    assert caught_at is not None and math.degrees(caught_at) == pytest.approx(90.0, abs=3.0)
+
+
+def test_the_catch_height_takes_contact_or_numbers_and_refuses_nonsense():
+    assert engagement_height({}) is None
+    assert engagement_height({"engage_height_m": "contact"}) is None
+    assert engagement_height({"engage_height_m": 0.002, "engage_height_above_m": 0.0005}) == (0.002, 0.0005)
+    for cfg, key in (({"engage_height_m": "contact", "engage_height_above_m": 0.0005}, "engage_height_above_m"),
+                     ({"engage_height_m": 0.002}, "engage_height_above_m"),
+                     ({"engage_height_m": "touch"}, "engage_height_m"),
+                     ({"engage_height_m": True, "engage_height_above_m": 0.0}, "engage_height_m"),
+                     ({"engage_height_m": -0.001, "engage_height_above_m": 0.0005}, "engage_height_m")):
+        with pytest.raises(ValueError, match=f"threading.{key}"):
+            engagement_height(cfg)
