@@ -323,7 +323,8 @@ def test_bearing_drops_prints_the_grid_and_the_3_deg_drop(capsys):
 
 def test_nut_catch_tabulates_where_the_thread_caught(tmp_path, capsys):
     """"nut_catch.py" on four synthetic trials: caught at 1.0 and 3.0 deg (one beyond the old
-    2 deg window), one recorded before the catch pose was (no tilt), one never engaged."""
+    2 deg window; the second with its catch height), one recorded before the catch pose was (no
+    tilt), one never engaged."""
     import math
 
     def trial(seed, engaged, tilt_deg, ok, mode=None):
@@ -332,6 +333,8 @@ def test_nut_catch_tabulates_where_the_thread_caught(tmp_path, capsys):
         det = {"nut_ever_engaged": engaged}
         if tilt_deg is not None:
             det.update(nut_tilt_at_engage_rad=math.radians(tilt_deg), nut_offset_at_engage_m=1e-4)
+            if seed == 2:
+                det["nut_height_at_engage_m"] = -0.00167
         (d / "summary.json").write_text(json.dumps({"success_predicate": ok, "failure_mode": mode,
                                                     "cell_outcome": {"details": det}}))
 
@@ -343,6 +346,7 @@ def test_nut_catch_tabulates_where_the_thread_caught(tmp_path, capsys):
     assert bench["main"]([str(tmp_path / "nut")]) == 0
     out = capsys.readouterr().out
     assert "| 4 | 2 | 3 | median 2.00 deg, 1.00-3.00 | 1 of 2 (1 not recorded) | median 0.10 mm" in out, out
+    assert "| median -1.67 mm, -1.67 to -1.67 |" in out, out  # the one catch height recorded
     assert "jammed 1" in out and "other 1" in out, out
     assert bench["main"]([str(tmp_path / "missing")]) == 2
 
