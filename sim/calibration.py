@@ -11,7 +11,8 @@ Cell file (``sim:`` section, or ``sim/data/cell.yaml``)::
 
     sim:
       calibration:
-        seed: 0                    # the campaign's cell: one draw per seed
+        seed: 0                    # the campaign's cell: one draw per seed; "trial": every
+                                   # trial its own cell, drawn from the trial's seed
         perfect: false             # true: every error zero
         hand_eye_translation_sigma_m: 0.001
         ...                        # the sigmas below; or fixed errors:
@@ -94,7 +95,10 @@ class CellCalibration:
     perfect: bool = False
 
     @classmethod
-    def from_config(cls, cfg: dict | None) -> "CellCalibration":
+    def from_config(cls, cfg: dict | None, trial_seed: int | None = None) -> "CellCalibration":
+        """``seed: trial`` in ``cfg`` draws this cell from ``trial_seed`` (the trial's seed): a
+        campaign of N trials is then N cells, and its rate is the rate over cells drawn at
+        these sigmas, not the rate of one drawn cell (docs/sensors.md, "Calibration")."""
         cfg = dict(cfg or {})
         unknown = set(cfg) - set(DEFAULTS) - set(FIXED_KEYS)
         if unknown:
@@ -102,8 +106,13 @@ class CellCalibration:
                                    f"{sorted(set(DEFAULTS) | set(FIXED_KEYS))}")
         c = {**DEFAULTS, **cfg}
         seed = c["seed"]
+        if isinstance(seed, str) and seed.strip().lower() == "trial":
+            if trial_seed is None:
+                raise CalibrationError("calibration.seed 'trial' draws each trial's cell from the trial's "
+                                       "seed, and none was given here")
+            seed = int(trial_seed)
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise CalibrationError(f"calibration.seed must be a non-negative integer, got {seed!r}")
+            raise CalibrationError(f"calibration.seed must be a non-negative integer or 'trial', got {seed!r}")
         for key in DEFAULTS:
             if key.endswith(("_m", "_rad", "_rel", "_px")):
                 val = c[key]

@@ -75,7 +75,7 @@ class SimHAL(HAL):
         self.task = task
         self.seed = int(seed)
         self.name = f"sim:{task}:seed{seed}"
-        self.scene: Scene = build_scene(task, np.random.default_rng(self.seed), self.cell)
+        self.scene: Scene = build_scene(task, np.random.default_rng(self.seed), self.cell, trial_seed=self.seed)
         dt = float(self.scene.model.opt.timestep)
         n_sub = int(round(period / dt))
         if n_sub < 1 or abs(n_sub * dt - period) > 1e-9:
@@ -138,7 +138,10 @@ class SimHAL(HAL):
         rt = self.scene.board_runtime
         if rt is None:
             return None
-        return rt.outcome(self.scene.model, self.scene.data)
+        out = rt.outcome(self.scene.model, self.scene.data)
+        if self.scene.calibration is not None:   # which cell this trial ran on (its calibration errors)
+            out["calibration"] = self.scene.calibration.summary()
+        return out
 
     def warnings(self) -> dict[str, int]:
         """MuJoCo warning counters since the start (extra, for tests)."""

@@ -170,7 +170,7 @@ def _apply_arm_errors(spec: mujoco.MjSpec, arm: ArmNames, hand: HandNames, cal: 
     site.pos = (np.asarray(site.pos, float) + off).tolist()
 
 
-def build_scene(task: str, rng: np.random.Generator, cell: dict) -> Scene:
+def build_scene(task: str, rng: np.random.Generator, cell: dict, trial_seed: int | None = None) -> Scene:
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r}: expected one of {', '.join(TASKS)}")
     spec = mujoco.MjSpec()
@@ -196,7 +196,7 @@ def build_scene(task: str, rng: np.random.Generator, cell: dict) -> Scene:
     # the arm and hand first: their 8 joints are qpos[0:8], which the home keyframe sets
     arm_names, flange = add_ur5(spec, cell["arm"])
     hand_names = add_hand(spec, flange, cell)
-    calibration = CellCalibration.from_config(cell.get("calibration"))
+    calibration = CellCalibration.from_config(cell.get("calibration"), trial_seed)  # seed: trial needs it
     _apply_arm_errors(spec, arm_names, hand_names, calibration)
 
     tcp_off = tcp_offset_m(cell["ft_sensor"], cell["gripper"])

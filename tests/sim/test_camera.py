@@ -106,6 +106,31 @@ def test_calibration_is_drawn_once_per_seed_and_settable():
         CellCalibration.from_config({"hand_eye_translation_m": [1, 2]})
 
 
+def test_seed_trial_draws_each_trials_cell_from_its_seed():
+    """``calibration: {seed: trial}`` (cells/sim-cells.yaml): the trial's seed is the cell's, so two
+    trials get two cells, and the same trial seed the same cell as ``seed: <that number>``; the
+    errors are recorded in the trial's outcome."""
+    from sim.hal import SimHAL
+
+    a = CellCalibration.from_config({"seed": "trial"}, trial_seed=11)
+    assert np.allclose(a.hand_eye_translation_m, CellCalibration.from_config({"seed": 11}).hand_eye_translation_m)
+    assert not np.allclose(a.hand_eye_translation_m,
+                           CellCalibration.from_config({"seed": "trial"}, trial_seed=12).hand_eye_translation_m)
+    with pytest.raises(CalibrationError, match="'trial'.*none was given"):
+        CellCalibration.from_config({"seed": "trial"})
+    with pytest.raises(CalibrationError, match="non-negative integer or 'trial'"):
+        CellCalibration.from_config({"seed": "trials"})
+    hals = [SimHAL(task="bearing", seed=s, cell={"calibration": {"seed": "trial"}}) for s in (11, 12)]
+    try:
+        for hal, seed in zip(hals, (11, 12)):
+            assert hal.scene.calibration.seed == seed
+            assert hal.camera.calibration is hal.scene.calibration
+            assert hal.outcome()["calibration"]["seed"] == seed
+    finally:
+        for hal in hals:
+            hal.close()
+
+
 def test_hand_eye_error_moves_the_rendered_camera_not_the_reported_one():
     err = [0.002, 0.0, 0.0]
     hal = bench_hal(0.25, perfect=True)
@@ -172,7 +197,7 @@ def test_ideal_model_is_the_old_camera():
         hal.close()
 
 
-def test_perfect_sensing_cell_is_the_sim_cell_but_for_its_sensing():
+def test_perfect_sensing_and_drawn_cells_are_the_sim_cell_but_for_their_sensing():
     from bt_assembly.cell import load_cell
     from bt_assembly.paths import cells_dir
 
@@ -180,6 +205,10 @@ def test_perfect_sensing_cell_is_the_sim_cell_but_for_its_sensing():
     for key in ("safety", "blackboard", "control_period_s", "hal"):
         assert perfect.get(key) == sim.get(key), key
     assert perfect["sim"] == {"camera": {"model": "ideal"}, "calibration": {"perfect": True}}
+    cells = load_cell(cells_dir() / "sim-cells.yaml")
+    for key in ("safety", "blackboard", "control_period_s", "hal"):
+        assert cells.get(key) == sim.get(key), key
+    assert cells["sim"] == {"calibration": {"seed": "trial"}}
 
 
 def test_the_cell_believes_the_camera_where_the_nominal_kinematics_put_it():
