@@ -375,3 +375,33 @@ def test_nut_release_reads_the_nut_at_the_release_and_after(capsys):
     assert bench["main"](["--seed", "795451", "--max-time", "28"]) == 0
     row = json.loads(capsys.readouterr().out.strip().splitlines()[0])
     assert row["release"] and row["after_release"] is None and row["landed"] == "released, not landed by the cut", row
+
+
+def test_cell_rates_splits_trials_by_their_cells_calibration_error(tmp_path, capsys):
+    """"cell_rates.py" on five synthetic trials, each on a cell of its own: hand-eye errors across
+    the optical axis of 0.3, 0.4 (assembled), 1.2 (jammed), 2.5 mm (dropped), and one trial
+    recorded without its calibration."""
+    def trial(seed, xy_mm, ok, mode=None):
+        d = tmp_path / "bearing" / f"seed_{seed}"
+        d.mkdir(parents=True)
+        cell = {"details": {}}
+        if xy_mm is not None:
+            cell["calibration"] = {"seed": seed, "hand_eye_translation_mm": [xy_mm[0], xy_mm[1], 0.7]}
+        (d / "summary.json").write_text(json.dumps({"success_predicate": ok, "failure_mode": mode,
+                                                    "cell_outcome": cell}))
+
+    trial(1, (0.3, 0.0), True)
+    trial(2, (0.0, -0.4), True)
+    trial(3, (1.2, 0.0), False, "jammed")
+    trial(4, (-1.5, 2.0), False, "dropped")
+    trial(5, None, False, "jammed")
+    bench = _load("cell_rates.py")
+    assert bench["main"]([str(tmp_path / "bearing")]) == 0
+    out = capsys.readouterr().out
+    assert "5 trials, all cells: 2/5, 0.40" in out, out
+    assert "| 0-0.5 mm | 2 | 2/2, 1.00" in out and "| 1-1.5 mm | 1 | 0/1, 0.00" in out, out
+    assert "| >= 2 mm | 1 | 0/1, 0.00 [0.00, 0.79] | dropped 1 |" in out and "| not recorded | 1 |" in out, out
+    assert bench["main"]([str(tmp_path / "bearing"), "--component", "x", "--edges", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "along camera x" in out and "| 0-1 mm | 2 | 2/2" in out and "| >= 1 mm | 2 | 0/2" in out, out
+    assert bench["main"]([str(tmp_path / "missing")]) == 2

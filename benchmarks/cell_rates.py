@@ -1,0 +1,112 @@
+"""Success by the cell's calibration error, from recorded trials of a campaign in which every
+trial ran on a cell of its own (``--cell cells/sim-cells.yaml``, calibration ``seed: trial``;
+docs/sensors.md, "Calibration errors per cell"). Each trial's outcome records its cell's drawn
+errors (``cell_outcome.calibration``); this splits a tree's trials by the size of the hand-eye
+translation error across the optical axis, sqrt(x^2 + y^2) in the camera frame, which is what
+moves a located feature sideways (1 mm of it is about 1 mm on the board; the other errors add
+a few tenths, docs/sensors.md), and prints each bin's success count with its Wilson 95 %
+interval. ``--component x`` or ``y`` splits by one camera axis's error instead (its size): which
+way an error points matters as much as how large it is (along the fingers' closing axis the pick
+does not cancel it, docs/trees.md). Run by hand:
+
+    .venv/bin/python benchmarks/cell_rates.py RUNDIR/bearing [RUNDIR/pulley ...] [--edges 0.5 1 1.5 2] [--component xy|x|y]
+
+A benchmark of recorded data: it measures, it asserts nothing. Trials without a recorded
+calibration (run before 2026-12-25) are counted as "not recorded".
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from bt_assembly.stats import wilson  # noqa: E402
+
+
+def lateral_mm(calibration: dict, component: str = "xy") -> float | None:
+    """The hand-eye translation error across the optical axis (mm; ``component`` x or y: the size
+    of that camera axis's error alone), or None if not recorded."""
+    t = (calibration or {}).get("hand_eye_translation_mm")
+    if not isinstance(t, list) or len(t) != 3:
+        return None
+    if component == "x":
+        return abs(float(t[0]))
+    if component == "y":
+        return abs(float(t[1]))
+    return math.hypot(float(t[0]), float(t[1]))
+
+
+def trials(folder: str, component: str = "xy") -> list[tuple[float | None, bool, str | None]]:
+    """(lateral error mm or None, assembled, failure mode) per trial of one tree's folder."""
+    out = []
+    for path in sorted(glob.glob(os.path.join(folder, "seed_*", "summary.json"))):
+        with open(path) as f:
+            s = json.load(f)
+        cell = s.get("cell_outcome") or {}
+        cal = cell.get("calibration") if isinstance(cell, dict) else None
+        out.append((lateral_mm(cal, component), bool(s.get("success_predicate")), s.get("failure_mode")))
+    return out
+
+
+def _bin_label(lo: float, hi: float) -> str:
+    return f"{lo:g}-{hi:g} mm" if math.isfinite(hi) else f">= {lo:g} mm"
+
+
+def _rate(k: int, n: int) -> str:
+    if n == 0:
+        return "-"
+    lo, hi = wilson(k, n)
+    return f"{k}/{n}, {k / n:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+def table(folder: str, edges: list[float], component: str = "xy") -> list[str]:
+    rows = trials(folder, component)
+    what = {"xy": "hand-eye error across the optical axis", "x": "hand-eye error along camera x",
+            "y": "hand-eye error along camera y"}[component]
+    bounds = [0.0, *edges, math.inf]
+    lines = [f"{folder}: {len(rows)} trials, all cells: {_rate(sum(ok for _, ok, _ in rows), len(rows))}",
+             f"| {what} | trials | assembled (Wilson 95 %) | failure modes |",
+             "| --- | ---: | --- | --- |"]
+    for lo, hi in zip(bounds[:-1], bounds[1:]):
+        sel = [(ok, mode) for lat, ok, mode in rows if lat is not None and lo <= lat < hi]
+        modes: dict[str, int] = {}
+        for ok, mode in sel:
+            if not ok:
+                modes[mode or "other"] = modes.get(mode or "other", 0) + 1
+        m = ", ".join(f"{k} {v}" for k, v in sorted(modes.items(), key=lambda kv: -kv[1])) or "-"
+        lines.append(f"| {_bin_label(lo, hi)} | {len(sel)} | {_rate(sum(ok for ok, _ in sel), len(sel))} | {m} |")
+    missing = sum(lat is None for lat, _, _ in rows)
+    if missing:
+        lines.append(f"| not recorded | {missing} | | |")
+    return lines
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("folders", nargs="+", help="a tree's folder of a campaign (RUNDIR/TREE)")
+    ap.add_argument("--edges", type=float, nargs="+", default=[0.5, 1.0, 1.5, 2.0],
+                    help="bin edges in mm (default 0.5 1 1.5 2)")
+    ap.add_argument("--component", choices=("xy", "x", "y"), default="xy",
+                    help="split by the error across the optical axis (xy, default) or along one camera axis")
+    args = ap.parse_args(argv)
+    edges = sorted(args.edges)
+    if not edges or edges[0] <= 0 or any(not math.isfinite(e) for e in edges):
+        ap.error("--edges: positive finite millimetres")
+    for folder in args.folders:
+        if not glob.glob(os.path.join(folder, "seed_*", "summary.json")):
+            print(f"cell_rates: no trial summaries in {folder} (expected {folder}/seed_*/summary.json)",
+                  file=sys.stderr)
+            return 2
+        print("\n".join(table(folder, edges, args.component)))
+        print()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
