@@ -458,6 +458,11 @@ class NutThread:
         target = data.site_xpos[self.washer_site] + axis * height_above_washer_m
         if height_above_washer_m > float((data.site_xpos[self.tip_site] - data.site_xpos[self.washer_site]) @ axis):
             raise ValueError("thread_nut: that height is above the stud's tip")
+        if not height_above_washer_m >= self.seat_clearance:
+            # below the seat the hinge's lower limit is violated at once, and the nut was driven up
+            # the thread (1.47 mm in 1 s from 0, found by the nut's contact census)
+            raise ValueError(f"thread_nut: {height_above_washer_m * 1e3:.3f} mm is below the seat, "
+                             f"{self.seat_clearance * 1e3:.3f} mm above the washer (threading.seat_clearance_m)")
         local = rot0.T @ (target - pos0)
         for name, value in zip(JOINTS, [*local, 0.0, 0.0, float(data.qpos[self.qadr["nut_rz"]])]):
             data.qpos[self.qadr[name]] = value

@@ -233,6 +233,8 @@ def test_nut_threaded_to_the_washer_is_loose_until_turned_down_short_of_it_jamme
     assert out["details"]["nut_engaged"] is True
     with pytest.raises(ValueError, match="above the stud's tip"):
         b2.rt.thread_nut(b2.m, b2.d, 0.05)
+    with pytest.raises(ValueError, match="below the seat"):
+        b2.rt.thread_nut(b2.m, b2.d, 0.0)
 
 
 def test_nut_resting_coaxially_is_not_engaged_and_on_the_plate_is_dropped():
