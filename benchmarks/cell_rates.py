@@ -5,9 +5,9 @@ errors (``cell_outcome.calibration``); this splits a tree's trials by the size o
 translation error across the optical axis, sqrt(x^2 + y^2) in the camera frame, which is what
 moves a located feature sideways (1 mm of it is about 1 mm on the board; the other errors add
 a few tenths, docs/sensors.md), and prints each bin's success count with its Wilson 95 %
-interval. ``--component x`` or ``y`` splits by one camera axis's error instead (its size): which
-way an error points matters as much as how large it is (along the fingers' closing axis the pick
-does not cancel it, docs/trees.md). Run by hand:
+interval. ``--component x`` or ``y`` splits by one camera axis's error instead, signed: which
+way an error points matters as much as how large it is (the tilt-in shifts the bearing one way,
+and along the fingers' closing axis the pick does not cancel an error, docs/trees.md). Run by hand:
 
     .venv/bin/python benchmarks/cell_rates.py RUNDIR/bearing [RUNDIR/pulley ...] [--edges 0.5 1 1.5 2] [--component xy|x|y]
 
@@ -30,15 +30,15 @@ from bt_assembly.stats import wilson  # noqa: E402
 
 
 def lateral_mm(calibration: dict, component: str = "xy") -> float | None:
-    """The hand-eye translation error across the optical axis (mm; ``component`` x or y: the size
-    of that camera axis's error alone), or None if not recorded."""
+    """The hand-eye translation error across the optical axis (mm; ``component`` x or y: that
+    camera axis's error alone, signed), or None if not recorded."""
     t = (calibration or {}).get("hand_eye_translation_mm")
     if not isinstance(t, list) or len(t) != 3:
         return None
     if component == "x":
-        return abs(float(t[0]))
+        return float(t[0])
     if component == "y":
-        return abs(float(t[1]))
+        return float(t[1])
     return math.hypot(float(t[0]), float(t[1]))
 
 
@@ -55,7 +55,9 @@ def trials(folder: str, component: str = "xy") -> list[tuple[float | None, bool,
 
 
 def _bin_label(lo: float, hi: float) -> str:
-    return f"{lo:g}-{hi:g} mm" if math.isfinite(hi) else f">= {lo:g} mm"
+    if not math.isfinite(lo):
+        return f"< {hi:g} mm"
+    return f"{lo:g} to {hi:g} mm" if math.isfinite(hi) else f">= {lo:g} mm"
 
 
 def _rate(k: int, n: int) -> str:
@@ -67,9 +69,9 @@ def _rate(k: int, n: int) -> str:
 
 def table(folder: str, edges: list[float], component: str = "xy") -> list[str]:
     rows = trials(folder, component)
-    what = {"xy": "hand-eye error across the optical axis", "x": "hand-eye error along camera x",
-            "y": "hand-eye error along camera y"}[component]
-    bounds = [0.0, *edges, math.inf]
+    what = {"xy": "hand-eye error across the optical axis", "x": "hand-eye error along camera x (signed)",
+            "y": "hand-eye error along camera y (signed)"}[component]
+    bounds = [0.0 if component == "xy" else -math.inf, *edges, math.inf]
     lines = [f"{folder}: {len(rows)} trials, all cells: {_rate(sum(ok for _, ok, _ in rows), len(rows))}",
              f"| {what} | trials | assembled (Wilson 95 %) | failure modes |",
              "| --- | ---: | --- | --- |"]
@@ -90,14 +92,16 @@ def table(folder: str, edges: list[float], component: str = "xy") -> list[str]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("folders", nargs="+", help="a tree's folder of a campaign (RUNDIR/TREE)")
-    ap.add_argument("--edges", type=float, nargs="+", default=[0.5, 1.0, 1.5, 2.0],
-                    help="bin edges in mm (default 0.5 1 1.5 2)")
+    ap.add_argument("--edges", type=float, nargs="+", default=None,
+                    help="bin edges in mm (default 0.5 1 1.5 2 for xy, -1.5 -0.5 0.5 1.5 for x or y)")
     ap.add_argument("--component", choices=("xy", "x", "y"), default="xy",
-                    help="split by the error across the optical axis (xy, default) or along one camera axis")
+                    help="split by the error across the optical axis (xy, default) or along one camera axis, signed")
     args = ap.parse_args(argv)
+    if args.edges is None:
+        args.edges = [0.5, 1.0, 1.5, 2.0] if args.component == "xy" else [-1.5, -0.5, 0.5, 1.5]
     edges = sorted(args.edges)
-    if not edges or edges[0] <= 0 or any(not math.isfinite(e) for e in edges):
-        ap.error("--edges: positive finite millimetres")
+    if any(not math.isfinite(e) for e in edges) or (args.component == "xy" and edges[0] <= 0):
+        ap.error("--edges: finite millimetres (positive for xy)")
     for folder in args.folders:
         if not glob.glob(os.path.join(folder, "seed_*", "summary.json")):
             print(f"cell_rates: no trial summaries in {folder} (expected {folder}/seed_*/summary.json)",

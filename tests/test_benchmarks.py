@@ -399,9 +399,10 @@ def test_cell_rates_splits_trials_by_their_cells_calibration_error(tmp_path, cap
     assert bench["main"]([str(tmp_path / "bearing")]) == 0
     out = capsys.readouterr().out
     assert "5 trials, all cells: 2/5, 0.40" in out, out
-    assert "| 0-0.5 mm | 2 | 2/2, 1.00" in out and "| 1-1.5 mm | 1 | 0/1, 0.00" in out, out
+    assert "| 0 to 0.5 mm | 2 | 2/2, 1.00" in out and "| 1 to 1.5 mm | 1 | 0/1, 0.00" in out, out
     assert "| >= 2 mm | 1 | 0/1, 0.00 [0.00, 0.79] | dropped 1 |" in out and "| not recorded | 1 |" in out, out
-    assert bench["main"]([str(tmp_path / "bearing"), "--component", "x", "--edges", "1"]) == 0
-    out = capsys.readouterr().out
-    assert "along camera x" in out and "| 0-1 mm | 2 | 2/2" in out and "| >= 1 mm | 2 | 0/2" in out, out
+    assert bench["main"]([str(tmp_path / "bearing"), "--component", "x", "--edges", "-1", "1"]) == 0
+    out = capsys.readouterr().out   # signed: -1.5 below, 0.3 and 0.0 between, 1.2 above
+    assert "along camera x (signed)" in out and "| < -1 mm | 1 | 0/1" in out, out
+    assert "| -1 to 1 mm | 2 | 2/2" in out and "| >= 1 mm | 1 | 0/1" in out, out
     assert bench["main"]([str(tmp_path / "missing")]) == 2
