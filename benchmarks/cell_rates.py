@@ -12,7 +12,9 @@ and along the fingers' closing axis the pick does not cancel an error, docs/tree
     .venv/bin/python benchmarks/cell_rates.py RUNDIR/bearing [RUNDIR/pulley ...] [--edges 0.5 1 1.5 2] [--component xy|x|y]
 
 A benchmark of recorded data: it measures, it asserts nothing. Trials without a recorded
-calibration (run before 2026-12-25) are counted as "not recorded".
+calibration (run before 2026-12-25), or whose camera did not apply it (the ideal camera), are
+counted as "not recorded". A campaign whose trials share a cell (``cells/sim.yaml``: one
+calibration seed) has nothing to split: it says so.
 """
 
 from __future__ import annotations
@@ -42,16 +44,21 @@ def lateral_mm(calibration: dict, component: str = "xy") -> float | None:
     return math.hypot(float(t[0]), float(t[1]))
 
 
-def trials(folder: str, component: str = "xy") -> list[tuple[float | None, bool, str | None]]:
-    """(lateral error mm or None, assembled, failure mode) per trial of one tree's folder."""
-    out = []
+def trials(folder: str, component: str = "xy") -> tuple[list[tuple[float | None, bool, str | None]], set]:
+    """(lateral error mm or None, assembled, failure mode) per trial of one tree's folder, and the
+    set of calibration seeds the trials ran on."""
+    out, seeds = [], set()
     for path in sorted(glob.glob(os.path.join(folder, "seed_*", "summary.json"))):
         with open(path) as f:
             s = json.load(f)
         cell = s.get("cell_outcome") or {}
         cal = cell.get("calibration") if isinstance(cell, dict) else None
+        if cal and cal.get("camera_errors_applied") is False:
+            cal = None   # the ideal camera: the hand-eye error never acted
+        if cal:
+            seeds.add(cal.get("seed"))
         out.append((lateral_mm(cal, component), bool(s.get("success_predicate")), s.get("failure_mode")))
-    return out
+    return out, seeds
 
 
 def _bin_label(lo: float, hi: float) -> str:
@@ -68,13 +75,18 @@ def _rate(k: int, n: int) -> str:
 
 
 def table(folder: str, edges: list[float], component: str = "xy") -> list[str]:
-    rows = trials(folder, component)
+    rows, seeds = trials(folder, component)
     what = {"xy": "hand-eye error across the optical axis", "x": "hand-eye error along camera x (signed)",
             "y": "hand-eye error along camera y (signed)"}[component]
     bounds = [0.0 if component == "xy" else -math.inf, *edges, math.inf]
-    lines = [f"{folder}: {len(rows)} trials, all cells: {_rate(sum(ok for _, ok, _ in rows), len(rows))}",
-             f"| {what} | trials | assembled (Wilson 95 %) | failure modes |",
-             "| --- | ---: | --- | --- |"]
+    rec = [(lat, ok) for lat, ok, _ in rows if lat is not None]
+    lines = [f"{folder}: {len(rows)} trials, all: {_rate(sum(ok for _, ok, _ in rows), len(rows))}; "
+             f"with a recorded cell: {_rate(sum(ok for _, ok in rec), len(rec))}, on {len(seeds)} cells"]
+    if len(rec) > 1 and len(seeds) < len(rec):
+        lines.append(f"warning: {len(rec)} trials on {len(seeds)} cells: trials that share a cell share its "
+                     f"errors (calibration seed: trial, cells/sim-cells.yaml, gives each its own)")
+    lines += [f"| {what} | trials | assembled (Wilson 95 %) | failure modes |",
+              "| --- | ---: | --- | --- |"]
     for lo, hi in zip(bounds[:-1], bounds[1:]):
         sel = [(ok, mode) for lat, ok, mode in rows if lat is not None and lo <= lat < hi]
         modes: dict[str, int] = {}

@@ -536,14 +536,15 @@ class BoardRuntime:
             self.contacts.before_step(model, data)
 
     def thread_nut(self, model: mujoco.MjModel, data: mujoco.MjData, height_above_washer_m: float) -> None:
-        """Put the nut on the stud, threaded, its lower face this high above the washer.
+        """Put the nut on the stud, threaded, its lower face this high above the washer: at
+        least the seat (``threading.seat_clearance_m``), at most the stud's tip.
 
         For tests and for trials that start from a threaded nut. Calls mj_forward.
         """
         if self.thread is None:
             raise ValueError("thread_nut: this board has no nut (task 'nut' or 'all')")
         if not 0.0 <= height_above_washer_m:
-            raise ValueError(f"thread_nut: height_above_washer_m must be >= 0, got {height_above_washer_m}")
+            raise ValueError(f"thread_nut: height_above_washer_m must be >= the seat clearance, got {height_above_washer_m}")
         self.thread.place_threaded(model, data, float(height_above_washer_m))
 
     def part_pose(self, data: mujoco.MjData, name: str) -> Pose:

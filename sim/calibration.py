@@ -109,7 +109,8 @@ class CellCalibration:
         if isinstance(seed, str) and seed.strip().lower() == "trial":
             if trial_seed is None:
                 raise CalibrationError("calibration.seed 'trial' draws each trial's cell from the trial's "
-                                       "seed, and none was given here")
+                                       "seed, and none was given (CellCalibration.from_config(cfg, trial_seed=...); "
+                                       "sim.scene.build_scene(..., trial_seed=...) passes SimHAL's seed)")
             seed = int(trial_seed)
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise CalibrationError(f"calibration.seed must be a non-negative integer or 'trial', got {seed!r}")

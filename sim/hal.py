@@ -141,6 +141,10 @@ class SimHAL(HAL):
         out = rt.outcome(self.scene.model, self.scene.data)
         if self.scene.calibration is not None:   # which cell this trial ran on (its calibration errors)
             out["calibration"] = self.scene.calibration.summary()
+            # the ideal camera renders with a perfect calibration: the hand-eye and intrinsics
+            # errors above did not act (the arm's joint and TCP errors did, in the model)
+            cam = getattr(self, "camera", None)
+            out["calibration"]["camera_errors_applied"] = bool(cam is not None and not cam.calibration.perfect)
         return out
 
     def warnings(self) -> dict[str, int]:

@@ -62,6 +62,12 @@ _BIG_RAD = 1.0e4
 # nut that had tripped the trees' 0.4 Nm guard against the washer `loose` (0.085 Nm, trial seed
 # 1000 of the indicative run)
 SEAT_TORQUE_TAU_S = 0.002
+# how long a lost contact with the lead-in still counts as touching it (engage_height_m: contact):
+# MuJoCo's soft contact lets a nut resting on the lead-in lose it for single steps (measured on
+# the nominal board, a coaxial nut resting free and turned at 1 rad/s: 19 one-step losses in 9985
+# steps, its height jittering 11 um), and each loss restarted the turn to the catch. A numerical
+# filter, not a physical parameter: five 1 ms steps, far shorter than any real lift-off
+CONTACT_GRACE_S = 0.005
 
 
 def add_nut_joints(spec: mujoco.MjSpec, nut_body, coupling_solref, coupling_solimp) -> None:
@@ -121,7 +127,9 @@ def engagement_height(cfg: dict) -> tuple[float, float] | None:
 
     Numbers ``engage_height_m`` (below the tip) and ``engage_height_above_m`` (above it) give the
     window on the nut's lower face that was chosen until 2026-12-25 (0.002 and 0.0005 m); it let a
-    nut held 0.5 mm above the tip, its crest 1.6 mm clear of the tooth, catch."""
+    nut held up to 0.5 mm above the tip catch, 2.2 mm above where it rests on the lead-in (its crest
+    1.6 mm above the tip, clear of every tooth). A contact lost for less than ``CONTACT_GRACE_S``
+    still counts (MuJoCo's soft contact flickers at rest)."""
     below = cfg.get("engage_height_m", "contact")
     if isinstance(below, str) and below.strip().lower() == "contact":
         above = cfg.get("engage_height_above_m")
@@ -131,6 +139,10 @@ def engagement_height(cfg: dict) -> tuple[float, float] | None:
         return None
     above = cfg.get("engage_height_above_m")
     for key, v in (("engage_height_m", below), ("engage_height_above_m", above)):
+        if isinstance(v, str) and v.strip().lower() == "contact":
+            raise ValueError(f"threading.{key}: 'contact', but engage_height_m is {below!r} and "
+                             f"engage_height_above_m {above!r}: the two must agree (both 'contact', or "
+                             f"both numbers of metres for a window)")
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise ValueError(f"threading.{key}: expected a number of metres (both engage_height_m and "
                              f"engage_height_above_m), or 'contact' for both, got {v!r}")
@@ -200,6 +212,7 @@ class ThreadState:
     height_above_tip_m: float = math.nan
     height_above_washer_m: float = math.nan
     touching_tooth: bool = False    # a contact between the nut and the stud's lead-in or thread
+    touched_recently: bool = False  # ... now or within CONTACT_GRACE_S
     # the largest torque the seat (the nut's lower face on the washer) has carried while
     # engaged: what turning the nut down "to a seating torque" leaves (sim/outcome.py)
     peak_seat_torque_nm: float = 0.0
@@ -288,6 +301,7 @@ class NutThread:
         self._seat_alpha = min(1.0, float(model.opt.timestep) / SEAT_TORQUE_TAU_S)
         self._seat_torque_lp = 0.0
         self._engage_height = 0.0
+        self._last_touch_time: float | None = None
         self._last_time = float(data.time)
         self._disengage(model, data)
 
@@ -311,17 +325,23 @@ class NutThread:
         s.tilt_rad = float(math.acos(abs(c)))
         s.height_above_washer_m = float((p - data.site_xpos[self.washer_site]) @ axis_stud)
         s.touching_tooth = self._touching_tooth(data)
+        t = float(data.time)
+        if s.touching_tooth:
+            self._last_touch_time = t
+        last = self._last_touch_time
+        s.touched_recently = s.touching_tooth or (last is not None and 0.0 <= t - last <= CONTACT_GRACE_S)
 
     def _touching_tooth(self, data: mujoco.MjData) -> bool:
-        """Is the nut in contact (distance <= 0) with the stud's lead-in or thread? From the
-        contacts MuJoCo found at the start of the last step."""
+        """Is the nut in contact (distance <= 0, a contact the solver uses) with the stud's lead-in
+        or thread? From the contacts MuJoCo found at the start of the last step."""
         n = int(data.ncon)
         if n == 0:
             return False
-        g = data.contact.geom[:n]
+        c = data.contact
+        g = c.geom[:n]
         a, b = g[:, 0], g[:, 1]
         hit = ((self._nut_geom[a] & self._tooth_geom[b]) | (self._nut_geom[b] & self._tooth_geom[a]))
-        return bool(np.any(hit & (data.contact.dist[:n] <= 0.0)))
+        return bool(np.any(hit & (c.dist[:n] <= 0.0) & (c.exclude[:n] == 0)))
 
     def coaxial_on_tip(self) -> bool:
         """Would the nut's thread catch if it were turned: its axis within the catch window of
@@ -331,7 +351,7 @@ class NutThread:
         if not (s.offset_m <= self.engage_offset and s.tilt_rad <= self.engage_tilt):
             return False
         if self.engage_heights is None:
-            return s.touching_tooth
+            return s.touched_recently
         below, above = self.engage_heights
         return -below <= s.height_above_tip_m <= above
 
@@ -341,6 +361,7 @@ class NutThread:
         self._disengage(model, data)
         self.state = ThreadState()
         self._seat_torque_lp = 0.0
+        self._last_touch_time = None
         self._last_time = float(data.time)
 
     def before_step(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -476,6 +497,7 @@ class NutThread:
         # as if it had engaged where a nut rests on the lead-in on its countersink (~1.67 mm
         # below the tip, docs/sim-board.md "Threading"): unscrewing it back up there frees it
         self._engage_height = -0.00167
+        self.state.height_at_engage_m = self._engage_height
 
     def _engage(self, model: mujoco.MjModel, data: mujoco.MjData, q_rz: float) -> None:
         """``q_rz``: the upright-equivalent angle u = sign x hinge z (see the module's docstring)."""

@@ -398,7 +398,8 @@ def test_cell_rates_splits_trials_by_their_cells_calibration_error(tmp_path, cap
     bench = _load("cell_rates.py")
     assert bench["main"]([str(tmp_path / "bearing")]) == 0
     out = capsys.readouterr().out
-    assert "5 trials, all cells: 2/5, 0.40" in out, out
+    assert "5 trials, all: 2/5, 0.40" in out and "with a recorded cell: 2/4, 0.50" in out and "on 4 cells" in out, out
+    assert "warning" not in out, out
     assert "| 0 to 0.5 mm | 2 | 2/2, 1.00" in out and "| 1 to 1.5 mm | 1 | 0/1, 0.00" in out, out
     assert "| >= 2 mm | 1 | 0/1, 0.00 [0.00, 0.79] | dropped 1 |" in out and "| not recorded | 1 |" in out, out
     assert bench["main"]([str(tmp_path / "bearing"), "--component", "x", "--edges", "-1", "1"]) == 0
@@ -406,3 +407,18 @@ def test_cell_rates_splits_trials_by_their_cells_calibration_error(tmp_path, cap
     assert "along camera x (signed)" in out and "| < -1 mm | 1 | 0/1" in out, out
     assert "| -1 to 1 mm | 2 | 2/2" in out and "| >= 1 mm | 1 | 0/1" in out, out
     assert bench["main"]([str(tmp_path / "missing")]) == 2
+    # trials sharing one cell (cells/sim.yaml) are flagged; the ideal camera's are not recorded
+    for seed in (6, 7):
+        d = tmp_path / "shared" / f"seed_{seed}"
+        d.mkdir(parents=True)
+        cal = {"seed": 0, "hand_eye_translation_mm": [1.19, -0.34, 0.61], "camera_errors_applied": seed == 6}
+        (d / "summary.json").write_text(json.dumps({"success_predicate": False, "failure_mode": "jammed",
+                                                    "cell_outcome": {"details": {}, "calibration": cal}}))
+    assert bench["main"]([str(tmp_path / "shared")]) == 0
+    out = capsys.readouterr().out
+    assert "with a recorded cell: 0/1" in out and "| not recorded | 1 |" in out, out
+    d = tmp_path / "shared" / "seed_8"
+    d.mkdir()
+    (d / "summary.json").write_text((tmp_path / "shared" / "seed_6" / "summary.json").read_text())
+    assert bench["main"]([str(tmp_path / "shared")]) == 0
+    assert "warning: 2 trials on 1 cells" in capsys.readouterr().out

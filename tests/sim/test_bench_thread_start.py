@@ -66,11 +66,13 @@ def _turn_until_engaged(start_rad: float) -> float:
     raise AssertionError(f"never engaged; turned {math.degrees(q0 - d.qpos[th.qadr['nut_rz']]):.0f} deg")
 
 
-@pytest.mark.parametrize("start_deg", [90.0, 270.0])
+@pytest.mark.parametrize("start_deg", [20.0, 90.0, 270.0])
 def test_nut_engages_where_its_thread_start_meets_the_studs(start_deg):
+    """Resting free on the lead-in (held square only): 20 deg is just past the 15 deg take-up, where
+    a lost contact restarting the turn shows (22.9 deg before sim/threading.py's CONTACT_GRACE_S)."""
     turned = _turn_until_engaged(math.radians(start_deg))
     # nominal board: placement and stud yaw 0, so the start offset is the nut's own start angle
-    assert math.degrees(turned) == pytest.approx(start_deg, abs=3.0)
+    assert math.degrees(turned) == pytest.approx(start_deg, abs=1.0)
 
 
 def test_an_upside_down_nut_engages_and_runs_down_the_stud_as_an_upright_one():
@@ -387,6 +389,7 @@ def test_the_catch_height_takes_contact_or_numbers_and_refuses_nonsense():
     assert engagement_height({"engage_height_m": 0.002, "engage_height_above_m": 0.0005}) == (0.002, 0.0005)
     for cfg, key in (({"engage_height_m": "contact", "engage_height_above_m": 0.0005}, "engage_height_above_m"),
                      ({"engage_height_m": 0.002}, "engage_height_above_m"),
+                     ({"engage_height_m": 0.002, "engage_height_above_m": "contact"}, "engage_height_above_m.*must agree"),
                      ({"engage_height_m": "touch"}, "engage_height_m"),
                      ({"engage_height_m": True, "engage_height_above_m": 0.0}, "engage_height_m"),
                      ({"engage_height_m": -0.001, "engage_height_above_m": 0.0005}, "engage_height_m")):
