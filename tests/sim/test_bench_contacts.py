@@ -31,8 +31,9 @@ MUJOCO_DEFAULT_CCD_TOLERANCE = 1e-6
 PHANTOM_M = 1e-4   # 10x the deepest contact of a part at rest on this board (~10 um)
 
 
-def _bearing_contacts(s: Bench) -> list[tuple[float, str, str]]:
-    b = s.bid("bearing")
+def _part_contacts(s: Bench, part: str = "bearing") -> list[tuple[float, str, str]]:
+    """(distance, geom, geom) of every contact the part's body is in (test_bench_contacts_nut too)."""
+    b = s.bid(part)
     out = []
     for i in range(s.d.ncon):
         c = s.d.contact[i]
@@ -71,7 +72,7 @@ def _deepest(s: Bench, poses, tolerance: float) -> np.ndarray:
     deepest = []
     for p, r in poses:
         s.set_free("bearing", p, r)      # mj_forward: collision at this pose
-        deepest.append(min((c[0] for c in _bearing_contacts(s)), default=0.0))
+        deepest.append(min((c[0] for c in _part_contacts(s)), default=0.0))
     return np.array(deepest)
 
 

@@ -55,7 +55,7 @@ import pytest
 
 from hal.types import rpy_to_matrix
 
-from test_bench_contacts import PHANTOM_M
+from test_bench_contacts import PHANTOM_M, _part_contacts
 from test_bench_jams import Bench
 from test_bench_thread_start import _rest_height_on_the_lead_in_m, e_hang_m
 
@@ -100,13 +100,7 @@ def _base_rotation(yaw: float, upside_down: bool) -> np.ndarray:
 
 
 def _nut_contacts(s: Bench) -> list[tuple[float, str, str]]:
-    b = s.bid("nut")
-    out = []
-    for i in range(s.d.ncon):
-        c = s.d.contact[i]
-        if b in (s.m.geom_bodyid[c.geom1], s.m.geom_bodyid[c.geom2]):
-            out.append((float(c.dist), s.m.geom(c.geom1).name, s.m.geom(c.geom2).name))
-    return out
+    return _part_contacts(s, "nut")
 
 
 # --- where a level nut's boxes touch the stud: exact, from the compiled model ---------------------
