@@ -543,8 +543,6 @@ class BoardRuntime:
         """
         if self.thread is None:
             raise ValueError("thread_nut: this board has no nut (task 'nut' or 'all')")
-        if not 0.0 <= height_above_washer_m:
-            raise ValueError(f"thread_nut: height_above_washer_m must be >= the seat clearance, got {height_above_washer_m}")
         self.thread.place_threaded(model, data, float(height_above_washer_m))
 
     def part_pose(self, data: mujoco.MjData, name: str) -> Pose:
