@@ -7,9 +7,16 @@ moves a located feature sideways (1 mm of it is about 1 mm on the board; the oth
 a few tenths, docs/sensors.md), and prints each bin's success count with its Wilson 95 %
 interval. ``--component x`` or ``y`` splits by one camera axis's error instead, signed: which
 way an error points matters as much as how large it is (the tilt-in shifts the bearing one way,
-and along the fingers' closing axis the pick does not cancel an error, docs/trees.md). Run by hand:
+and along the fingers' closing axis the pick does not cancel an error, docs/trees.md).
+
+``--located NODE`` splits by what the calibration error, the camera's noise and the image
+processing did together: the error of that locator's result against the true feature (base
+frame, recorded per trial since 2026-12-25 as ``summary.located``, ``SimHAL.located_error``),
+its first result in the trial; ``--minus NODE2`` subtracts another locator's error (the shaft
+located against the part located: where the part ends up over its target). Run by hand:
 
     .venv/bin/python benchmarks/cell_rates.py RUNDIR/bearing [RUNDIR/pulley ...] [--edges 0.5 1 1.5 2] [--component xy|x|y]
+    .venv/bin/python benchmarks/cell_rates.py RUNDIR/pulley --located locate_shaft [--minus locate_pulley] [--component x]
 
 A benchmark of recorded data: it measures, it asserts nothing. Trials without a recorded
 calibration (run before 2026-12-25), or whose camera did not apply it (the ideal camera), are
@@ -44,9 +51,33 @@ def lateral_mm(calibration: dict, component: str = "xy") -> float | None:
     return math.hypot(float(t[0]), float(t[1]))
 
 
-def trials(folder: str, component: str = "xy") -> tuple[list[tuple[float | None, bool, str | None]], set]:
+def located_mm(summary: dict, node: str, minus: str | None = None, component: str = "xy") -> float | None:
+    """The first located error of ``node`` (its name or path) in a trial's summary, less that of
+    ``minus`` if given, in mm: its size in base XY, or its base x or y component (signed); None if
+    not recorded."""
+    def first(name: str):
+        for rec in summary.get("located") or []:
+            if rec.get("node") == name or str(rec.get("node", "")).rsplit("/", 1)[-1] == name:
+                return [float(rec["dx_m"]), float(rec["dy_m"])]
+        return None
+
+    e = first(node)
+    if e is None:
+        return None
+    if minus is not None:
+        o = first(minus)
+        if o is None:
+            return None
+        e = [e[0] - o[0], e[1] - o[1]]
+    e = [1e3 * v for v in e]
+    return e[0] if component == "x" else e[1] if component == "y" else math.hypot(*e)
+
+
+def trials(folder: str, component: str = "xy", located: str | None = None,
+           minus: str | None = None) -> tuple[list[tuple[float | None, bool, str | None]], set]:
     """(lateral error mm or None, assembled, failure mode) per trial of one tree's folder, and the
-    set of calibration seeds the trials ran on."""
+    set of calibration seeds the trials ran on. With ``located``: that locator's error instead of
+    the cell's hand-eye error."""
     out, seeds = [], set()
     for path in sorted(glob.glob(os.path.join(folder, "seed_*", "summary.json"))):
         with open(path) as f:
@@ -57,7 +88,8 @@ def trials(folder: str, component: str = "xy") -> tuple[list[tuple[float | None,
             cal = None   # the ideal camera: the hand-eye error never acted
         if cal:
             seeds.add(cal.get("seed"))
-        out.append((lateral_mm(cal, component), bool(s.get("success_predicate")), s.get("failure_mode")))
+        err = located_mm(s, located, minus, component) if located else lateral_mm(cal, component)
+        out.append((err, bool(s.get("success_predicate")), s.get("failure_mode")))
     return out, seeds
 
 
@@ -74,15 +106,23 @@ def _rate(k: int, n: int) -> str:
     return f"{k}/{n}, {k / n:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
-def table(folder: str, edges: list[float], component: str = "xy") -> list[str]:
-    rows, seeds = trials(folder, component)
-    what = {"xy": "hand-eye error across the optical axis", "x": "hand-eye error along camera x (signed)",
-            "y": "hand-eye error along camera y (signed)"}[component]
+def table(folder: str, edges: list[float], component: str = "xy", located: str | None = None,
+          minus: str | None = None) -> list[str]:
+    rows, seeds = trials(folder, component, located, minus)
+    if located:
+        name = located + (f" minus {minus}" if minus else "")
+        what = {"xy": f"{name}'s error in base XY", "x": f"{name}'s error along base x (signed)",
+                "y": f"{name}'s error along base y (signed)"}[component]
+    else:
+        what = {"xy": "hand-eye error across the optical axis", "x": "hand-eye error along camera x (signed)",
+                "y": "hand-eye error along camera y (signed)"}[component]
     bounds = [0.0 if component == "xy" else -math.inf, *edges, math.inf]
     rec = [(lat, ok) for lat, ok, _ in rows if lat is not None]
+    recorded = "with a recorded located error" if located else "with a recorded cell"
     lines = [f"{folder}: {len(rows)} trials, all: {_rate(sum(ok for _, ok, _ in rows), len(rows))}; "
-             f"with a recorded cell: {_rate(sum(ok for _, ok in rec), len(rec))}, on {len(seeds)} cells"]
-    if len(rec) > 1 and len(seeds) < len(rec):
+             f"{recorded}: {_rate(sum(ok for _, ok in rec), len(rec))}, on {len(seeds)} cells"]
+    # (a located error differs trial to trial even on one cell: the camera's noise, the board's place)
+    if not located and len(rec) > 1 and len(seeds) < len(rec):
         lines.append(f"warning: {len(rec)} trials on {len(seeds)} cells: trials that share a cell share its "
                      f"errors (calibration seed: trial, cells/sim-cells.yaml, gives each its own)")
     lines += [f"| {what} | trials | assembled (Wilson 95 %) | failure modes |",
@@ -107,8 +147,15 @@ def main(argv=None) -> int:
     ap.add_argument("--edges", type=float, nargs="+", default=None,
                     help="bin edges in mm (default 0.5 1 1.5 2 for xy, -1.5 -0.5 0.5 1.5 for x or y)")
     ap.add_argument("--component", choices=("xy", "x", "y"), default="xy",
-                    help="split by the error across the optical axis (xy, default) or along one camera axis, signed")
+                    help="split by the error across the optical axis (xy, default) or along one camera axis, signed "
+                         "(with --located: its size in base XY, or its base x or y component)")
+    ap.add_argument("--located", metavar="NODE", default=None,
+                    help="split by this locator's located error against the truth instead (its name, e.g. locate_shaft)")
+    ap.add_argument("--minus", metavar="NODE", default=None,
+                    help="with --located: less this locator's error (e.g. locate_pulley)")
     args = ap.parse_args(argv)
+    if args.minus and not args.located:
+        ap.error("--minus needs --located")
     if args.edges is None:
         args.edges = [0.5, 1.0, 1.5, 2.0] if args.component == "xy" else [-1.5, -0.5, 0.5, 1.5]
     edges = sorted(args.edges)
@@ -119,7 +166,7 @@ def main(argv=None) -> int:
             print(f"cell_rates: no trial summaries in {folder} (expected {folder}/seed_*/summary.json)",
                   file=sys.stderr)
             return 2
-        print("\n".join(table(folder, edges, args.component)))
+        print("\n".join(table(folder, edges, args.component, args.located, args.minus)))
         print()
     return 0
 

@@ -22,6 +22,15 @@ from . import perception
 from .behaviour import ArmMove, NodeFailure, Phase, PhasedAction, Wait
 from .ports import In, Out
 
+LOCATED_EVENT = "located"  # a locator's result, in the event log (and the trial's report of its error)
+
+
+def _located(node, pose: Pose) -> None:
+    """Write the locator's result and log it: the event carries the base-frame position, which a
+    simulated trial compares with the truth (``SimHAL.located_error``, in the trial's summary)."""
+    node.write("pose", pose)
+    node.ctx.emit(LOCATED_EVENT, node.path, position=[round(float(v), 6) for v in pose.position])
+
 
 class _Look(Phase):
     """Capture a frame, find the circle, and either finish or queue a move: a re-centring move,
@@ -101,7 +110,7 @@ class _Look(Phase):
             if node.value("square_to_around"):
                 pose = _square_to(pose, around)
             node.feedback_message = f"{_xy_distance(pose, around) * 1e3:.1f} mm from around_pose"
-        node.write("pose", pose)
+        _located(node, pose)
         node.found = (circle, err, self.loop)
         return Status.SUCCESS
 
@@ -227,7 +236,7 @@ class _Scan(Phase):
         if result.fitness < node.value("min_fitness") or result.rmse_m > node.value("max_rmse_m"):
             raise NodeFailure(f"match rejected: {text} (need fitness >= {node.value('min_fitness')}, "
                               f"RMSE <= {node.value('max_rmse_m') * 1e3:.2f} mm)")
-        node.write("pose", result.pose)
+        _located(node, result.pose)
         # the turn about the initial guess's Z axis, in (-sym/2, sym/2]: the hand's extra yaw
         rel = init_pose.rotation.T @ result.pose.rotation
         yaw = math.atan2(rel[1, 0], rel[0, 0])
@@ -347,7 +356,7 @@ class _LookHex(Phase):
         pose = min((perception.hexagon_pose(dataclasses.replace(h, flats_normal_rad=h.flats_normal_rad + k * math.pi / 3),
                                             dist, frame) for k in (-1, 0, 1)),
                    key=lambda p: abs(float(p.rotation[:2, 0] @ away)))
-        node.write("pose", pose)
+        _located(node, pose)
         node.found = (h, r)
         yaw = math.degrees(math.atan2(pose.rotation[1, 0], pose.rotation[0, 0]))
         node.feedback_message = f"nut {r * 1e3:.1f} mm from around_pose; grasp across flats at yaw {yaw:+.0f} deg"

@@ -108,6 +108,7 @@ def run_trial(tree_path: Path, hal_kind: str = "sim", cell_path: Optional[Path] 
         ex.add_listener(fn)
     if recorder:
         ex.add_listener(recorder.on_event)
+    located = _located_errors(ex, hal)
     summary = base_summary(tree, seed, {"sets": list(sets), "cell": str(cell_path), "period_s": period}, hal.name)
     try:
         result = ex.run()
@@ -131,12 +132,35 @@ def run_trial(tree_path: Path, hal_kind: str = "sim", cell_path: Optional[Path] 
     let_go = _let_go(cell_outcome)
     if let_go is not None:   # the part was left touching a pad: what it does when let go (sim/board.py)
         summary["failure_mode_let_go"] = let_go.get("failure_mode") or "success"
+    if located is not None:
+        summary["located"] = located
     summary["cpu_s"] = round(time.process_time() - cpu0, 2)  # this process, all its threads
     if recorder:
         recorder.write_summary(summary)
     trial = Trial(result, summary, hal.name)
     trial.executive = ex
     return trial
+
+
+def _located_errors(ex: Executive, hal) -> Optional[list]:
+    """On a HAL that knows the truth (the simulated cell's ``located_error``), a list that each
+    locator's result adds its error to, at the moment it is located: {"node", "time_s", and the
+    feature, dx/dy/dz and xy error in metres}. None on a HAL without it (the real cell)."""
+    measure = getattr(getattr(hal, "inner", hal), "located_error", None)  # under the safety layer
+    if measure is None:
+        return None
+    from .locators import LOCATED_EVENT
+
+    out: list = []
+
+    def listener(event) -> None:
+        if event.kind == LOCATED_EVENT:
+            err = measure(event.data["position"])
+            if err is not None:
+                out.append({"node": event.node, "time_s": round(event.time_s, 3), **err})
+
+    ex.add_listener(listener)
+    return out
 
 
 def _let_go(cell_outcome: dict):

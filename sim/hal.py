@@ -91,6 +91,7 @@ class SimHAL(HAL):
         self.camera = SimCamera(self, np.random.default_rng(cam_seq))
         self._warn0 = self._warning_counts()
         self._last_time = self.scene.data.time
+        self._top_faces = self._part_top_faces()
 
     # --- faults --------------------------------------------------------------------------
     def protective_stop_active(self) -> bool:
@@ -146,6 +147,42 @@ class SimHAL(HAL):
             cam = getattr(self, "camera", None)
             out["calibration"]["camera_errors_applied"] = bool(cam is not None and not cam.calibration.perfect)
         return out
+
+    # features a locator may be aimed at: where each part's top face is in its body's frame
+    LOCATED_FEATURES = ("hole", "shaft_top", "stud_top")
+
+    def _part_top_faces(self) -> dict[str, np.ndarray]:
+        info = self.scene.board_info
+        if info is None:
+            return {}
+        m, d = self.scene.model, self.scene.data
+        out = {}
+        for name in info.part_bodies:
+            if name in info.truth:
+                bid = m.body(name).id
+                out[name] = d.xmat[bid].reshape(3, 3).T @ (info.truth[name].position - d.xpos[bid])
+        return out
+
+    def located_error(self, position) -> Optional[dict]:
+        """A locator's result against the true feature nearest it in base XY, now (extra, for the
+        trial's report; behaviours never call this): the board's hole (its centre at the plate
+        top), the shaft's top and the stud's tip, and each part's top-face centre where the part
+        is now. Returns {"feature", "dx_m", "dy_m", "dz_m" (located minus true, base frame),
+        "xy_m"}, or None with no board. The Z error of a locator that takes its depth from the
+        nominal distance is the view height's error, not the camera's."""
+        info = self.scene.board_info
+        if info is None:
+            return None
+        m, d = self.scene.model, self.scene.data
+        truth = {k: info.truth[k].position for k in self.LOCATED_FEATURES if k in info.truth}
+        for name, offset in self._top_faces.items():
+            bid = m.body(name).id
+            truth[name] = d.xpos[bid] + d.xmat[bid].reshape(3, 3) @ offset
+        p = np.asarray(position, dtype=float)
+        feature = min(truth, key=lambda k: float(np.linalg.norm(p[:2] - truth[k][:2])))
+        e = p - truth[feature]
+        return {"feature": feature, "dx_m": round(float(e[0]), 6), "dy_m": round(float(e[1]), 6),
+                "dz_m": round(float(e[2]), 6), "xy_m": round(float(np.hypot(e[0], e[1])), 6)}
 
     def warnings(self) -> dict[str, int]:
         """MuJoCo warning counters since the start (extra, for tests)."""

@@ -407,6 +407,27 @@ def test_cell_rates_splits_trials_by_their_cells_calibration_error(tmp_path, cap
     assert "along camera x (signed)" in out and "| < -1 mm | 1 | 0/1" in out, out
     assert "| -1 to 1 mm | 2 | 2/2" in out and "| >= 1 mm | 1 | 0/1" in out, out
     assert bench["main"]([str(tmp_path / "missing")]) == 2
+    # by the located error (summary.located), less another locator's: 1: shaft +0.2 mm in x, pulley
+    # +0.1; 2: shaft -0.9, pulley +0.6 (1.5 apart); 3: no pulley located; 4, 5: nothing located
+    for seed, loc in ((1, {"locate_shaft": (0.0002, 0.0), "locate_pulley": (0.0001, 0.0)}),
+                      (2, {"locate_shaft": (-0.0009, 0.0004), "locate_pulley": (0.0006, 0.0004)}),
+                      (3, {"locate_shaft": (0.0001, 0.0)})):
+        path = tmp_path / "bearing" / f"seed_{seed}" / "summary.json"
+        s = json.loads(path.read_text())
+        s["located"] = [{"node": f"pulley/{n}", "dx_m": dx, "dy_m": dy} for n, (dx, dy) in loc.items()]
+        path.write_text(json.dumps(s))
+    assert bench["main"]([str(tmp_path / "bearing"), "--located", "locate_shaft", "--component", "x",
+                          "--edges", "-0.5", "0.5"]) == 0
+    out = capsys.readouterr().out   # shaft alone: -0.9 below, 0.2 and 0.1 between
+    assert "locate_shaft's error along base x (signed)" in out and "with a recorded located error: 2/3" in out, out
+    assert "| < -0.5 mm | 1 | 1/1" in out and "| -0.5 to 0.5 mm | 2 | 1/2" in out and "| not recorded | 2 |" in out, out
+    assert bench["main"]([str(tmp_path / "bearing"), "--located", "locate_shaft", "--minus", "locate_pulley",
+                          "--edges", "1"]) == 0
+    out = capsys.readouterr().out   # 0.1 and 1.5 mm apart; trial 3 has no pulley: not recorded
+    assert "| 0 to 1 mm | 1 | 1/1" in out and "| >= 1 mm | 1 | 1/1" in out and "| not recorded | 3 |" in out, out
+    with pytest.raises(SystemExit):
+        bench["main"]([str(tmp_path / "bearing"), "--minus", "locate_pulley"])
+    capsys.readouterr()
     # trials sharing one cell (cells/sim.yaml) are flagged; the ideal camera's are not recorded
     for seed in (6, 7):
         d = tmp_path / "shared" / f"seed_{seed}"
