@@ -270,3 +270,37 @@ def test_holes_bad_input_exits_2(tmp_path, capsys):
     assert cli(["holes", "--out", str(tmp_path / "h"), "--diameters-mm", "500"]) == 2
     assert "outside" in capsys.readouterr().err
 
+
+
+def test_trial_record_keeps_each_locators_first_error_and_the_report_tables_it(tmp_path):
+    """A trial's located errors (summary.json ``located``) reach its campaign record, the first
+    result per locator; the report's table gives their median / 90th percentile / max and the
+    mean signed error, over all trials and split by whether the trial assembled."""
+    import json
+
+    from bt_assembly.experiments.report import located_table
+    from bt_assembly.experiments.trials import trial_record
+
+    def trial(seed, ok, shaft_dx_m, extra=()):
+        d = tmp_path / "pulley" / f"seed_{seed}"
+        d.mkdir(parents=True)
+        located = [{"node": "pulley/locate_shaft", "feature": "shaft_top", "dx_m": shaft_dx_m, "dy_m": 0.0,
+                    "xy_m": abs(shaft_dx_m)}, *extra]
+        (d / "summary.json").write_text(json.dumps({"outcome": "unverified", "success_predicate": ok,
+                                                    "failure_mode": None if ok else "dropped",
+                                                    "duration_s": 50.0, "located": located}))
+        return trial_record(d, "pulley", seed)
+
+    again = {"node": "pulley/recover/locate_shaft", "feature": "shaft_top", "dx_m": 0.005, "dy_m": 0.0, "xy_m": 0.005}
+    recs = [trial(1, True, 0.0005, [again]), trial(2, True, -0.0010), trial(3, False, 0.0030)]
+    assert recs[0]["located"] == {"locate_shaft": {"feature": "shaft_top", "dx_mm": 0.5, "dy_mm": 0.0, "xy_mm": 0.5}}
+    lines = located_table({"pulley": recs})
+    row = next(line for line in lines if line.startswith("| pulley | locate_shaft"))
+    # all: 0.5, 1.0, 3.0 -> median 1.00, p90 2.60, max 3.00; mean x (0.5 - 1.0 + 3.0) / 3 = +0.83
+    assert row == ("| pulley | locate_shaft | shaft_top | 3 | 1.00 / 2.60 / 3.00 | +0.83, +0.00 | "
+                   "0.75 / 0.95 / 1.00 | 3.00 / 3.00 / 3.00 |"), row
+    d = tmp_path / "pulley" / "seed_4"
+    d.mkdir()
+    (d / "summary.json").write_text(json.dumps({"outcome": "unverified", "success_predicate": True}))
+    assert "located" not in trial_record(d, "pulley", 4)
+    assert located_table({"pulley": [trial_record(d, "pulley", 4)]}) == []

@@ -12,6 +12,8 @@ import sys
 from pathlib import Path
 from typing import Optional
 
+import numpy as np
+
 from ..stats import wilson
 from .plot import TrialDirError, plot_trial
 from .trials import makespan_s
@@ -190,6 +192,7 @@ def write_report(out: Path, summary: dict) -> Path:
         f"{name}: " + ", ".join(f"{k} {v}" for k, v in st["tree_outcomes"].items()) for name, st in tasks.items()), ""]
 
     lines += verdict_matrix(by_tree, tasks)
+    lines += located_table(by_tree)
 
     lines += ["## Running times", ""]
     for name in tasks:
@@ -272,6 +275,37 @@ def verdict_matrix(by_tree: dict, tasks: dict) -> list[str]:
             lines.append(f"| {name} | {verdict} | {yes} | {len(rows) - yes} |")
     return lines + [""]
 
+def located_table(by_tree: dict) -> list[str]:
+    """Where each locator put its feature against the truth (simulated trials that recorded it):
+    the size of the error in base XY and its mean along base x and y (a bias: the cell's
+    calibration, shared by trials on one cell), split by whether the trial assembled."""
+    rows = []
+    for name, recs in by_tree.items():
+        nodes: dict[str, list] = {}
+        for r in recs:
+            for node, e in (r.get("located") or {}).items():
+                nodes.setdefault(node, []).append((e, r["success"]))
+        for node, items in nodes.items():
+            def stats(sel):
+                if not sel:
+                    return "–"
+                xy = np.array([e["xy_mm"] for e, _ in sel])
+                return f"{np.median(xy):.2f} / {np.percentile(xy, 90):.2f} / {xy.max():.2f}"
+            dx = np.mean([e["dx_mm"] for e, _ in items])
+            dy = np.mean([e["dy_mm"] for e, _ in items])
+            feature = items[0][0].get("feature") or "?"
+            rows.append(f"| {name} | {node} | {feature} | {len(items)} | {stats(items)} | {dx:+.2f}, {dy:+.2f} | "
+                        f"{stats([i for i in items if i[1]])} | {stats([i for i in items if not i[1]])} |")
+    if not rows:
+        return []
+    return ["## Where the locators put their features", "",
+            "Each locator's first result in the trial against the true feature nearest it (the simulator's "
+            "truth, `summary.json` `located`), base frame. Error sizes in base XY as median / 90th percentile "
+            "/ max [mm]; the mean signed error along base x and y [mm].", "",
+            "| Tree | Locator | Feature | Trials | All: XY error | Mean x, y | Assembled: XY error | "
+            "Not assembled: XY error |",
+            "| --- | --- | --- | ---: | --- | --- | --- | --- |", *rows, ""]
 
 if __name__ == "__main__":
     raise SystemExit(main())
+

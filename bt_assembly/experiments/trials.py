@@ -260,7 +260,7 @@ def trial_record(folder: Path, tree_name: str, seed: int) -> dict:
                 "tree_outcome": s.get("outcome"), "failure_mode": mode,
                 **({"failure_mode_let_go": s["failure_mode_let_go"]} if s.get("failure_mode_let_go") else {}),
                 "duration_s": s.get("duration_s"), "wall_s": s.get("wall_s"), "cpu_s": s.get("cpu_s"),
-                "message": s.get("message", "")}
+                "message": s.get("message", ""), **_located_record(s)}
     err = folder / ERROR_FILE
     if err.is_file():
         try:
@@ -271,6 +271,18 @@ def trial_record(folder: Path, tree_name: str, seed: int) -> dict:
                 "duration_s": None, "wall_s": None, "message": e.get("message", "")}
     return {**base, "outcome": "missing", "success": False, "tree_outcome": None, "failure_mode": "missing",
             "duration_s": None, "wall_s": None, "message": "not run (campaign interrupted)"}
+
+
+def _located_record(summary: dict) -> dict:
+    """{"located": {locator name: {feature, dx_mm, dy_mm, xy_mm}}}: each locator's first result
+    against the truth (simulated trials since 2026-12-25), or {} when none was recorded."""
+    out: dict = {}
+    for rec in summary.get("located") or []:
+        name = str(rec.get("node", "")).rsplit("/", 1)[-1]
+        if name and name not in out:
+            out[name] = {"feature": rec.get("feature"), "dx_mm": round(1e3 * float(rec["dx_m"]), 3),
+                         "dy_mm": round(1e3 * float(rec["dy_m"]), 3), "xy_mm": round(1e3 * float(rec["xy_m"]), 3)}
+    return {"located": out} if out else {}
 
 
 def _mean(values) -> Optional[float]:
