@@ -29,7 +29,7 @@ from . import outcome as outcome_mod
 from . import parts as P
 from . import tolerances, uncertainty
 from .contacts import PairGate
-from .threading import NutThread, add_nut_joints
+from .threading import NutThread, add_nut_joints, rest_below_tip_m
 
 CONFIG_PATH = Path(__file__).parent / "data" / "board.yaml"
 TASKS = ("bearing", "pulley", "nut", "all")
@@ -507,10 +507,14 @@ class BoardRuntime:
         self.cfg = info.config
         self.thread: Optional[NutThread] = None
         if "nut" in info.part_bodies:
+            stud, nut = self.cfg["board"]["stud"], self.cfg["parts"]["nut"]
+            rest = rest_below_tip_m(stud["major_diameter_m"], nut["bore_diameter_m"], stud["tip_diameter_m"],
+                                    stud["lip_height_m"], stud["tip_chamfer_m"], nut["countersink_diameter_m"])
             self.thread = NutThread(model, data, {**self.cfg["threading"],
-                                                  "nut_height_m": self.cfg["parts"]["nut"]["height_m"],
-                                                  "nut_minor_diameter_m": self.cfg["parts"]["nut"]["bore_diameter_m"],
-                                                  "stud_major_diameter_m": self.cfg["board"]["stud"]["major_diameter_m"]},
+                                                  "nut_height_m": nut["height_m"],
+                                                  "nut_minor_diameter_m": nut["bore_diameter_m"],
+                                                  "stud_major_diameter_m": stud["major_diameter_m"],
+                                                  "nut_rest_below_tip_m": rest},
                                     self.cfg["board"]["stud"]["pitch_m"],
                                     "stud_tip", "washer_top", info.stud_geoms, info.stud_tooth_geoms)
         self.body = {n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in info.part_bodies}

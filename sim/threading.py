@@ -152,6 +152,20 @@ def engagement_height(cfg: dict) -> tuple[float, float] | None:
     return float(below), float(above)
 
 
+def rest_below_tip_m(d_m: float, d1_m: float, tip_diameter_m: float, lip_height_m: float,
+                     tip_chamfer_m: float, countersink_diameter_m: float) -> float:
+    """Where a coaxial, square nut's lower face rests on the lead-in, below the stud's tip (a
+    negative height, m; the nominal board's -1.669 mm). The lead-in is a cone from the tip's
+    radius at the lip's foot (``lip_height_m`` below the tip) out to d / 2 over
+    ``tip_chamfer_m``; it is at least as steep as the 90 deg countersink, so the gap between the
+    two surfaces is least at the countersink's inner rim, the crest at D1, which rests on the cone
+    where its radius is D1 / 2. The rim is (d_a - D1) / 2 above the face. The bench test
+    (tests/sim/test_bench_thread_start.py) measures a nut set down there against this."""
+    r_tip = tip_diameter_m / 2.0
+    slope = (d_m / 2.0 - r_tip) / tip_chamfer_m
+    return -lip_height_m - (d1_m / 2.0 - r_tip) / slope - (countersink_diameter_m - d1_m) / 2.0
+
+
 def engagement_window(cfg: dict, pitch_m: float) -> tuple[float, float]:
     """The offset (m) and tilt (rad) of the nut's axis from the stud's within which its thread
     can catch. ``derived`` (board.yaml's default) takes them from the thread's geometry, with
@@ -343,7 +357,7 @@ class NutThread:
         hit = ((self._nut_geom[a] & self._tooth_geom[b]) | (self._nut_geom[b] & self._tooth_geom[a]))
         return bool(np.any(hit & (c.dist[:n] <= 0.0) & (c.exclude[:n] == 0)))
 
-    def coaxial_on_tip(self) -> bool:
+    def in_catch_window(self) -> bool:
         """Would the nut's thread catch if it were turned: its axis within the catch window of
         the stud's, and touching the lead-in or thread (or, with numbers, its lower face in the
         height window)."""
@@ -388,7 +402,7 @@ class NutThread:
             if s.height_above_tip_m > self._engage_height + self.disengage_above:
                 self._disengage(model, data)
             return
-        if not self.coaxial_on_tip():
+        if not self.in_catch_window():
             s.turn_ref_rad = None
             return
         s.turn_ref_rad = q_rz if s.turn_ref_rad is None else max(s.turn_ref_rad, q_rz)
@@ -494,9 +508,9 @@ class NutThread:
         self._disengage(model, data)
         self._sign = 1.0  # placed upright
         self._engage(model, data, float(data.qpos[self.qadr["nut_rz"]]))
-        # as if it had engaged where a nut rests on the lead-in on its countersink (~1.67 mm
-        # below the tip, docs/sim-board.md "Threading"): unscrewing it back up there frees it
-        self._engage_height = -0.00167
+        # as if it had engaged where a nut rests on the lead-in on its countersink (docs/sim-board.md
+        # "Threading"): unscrewing it back up there frees it
+        self._engage_height = self.cfg["nut_rest_below_tip_m"]
         self.state.height_at_engage_m = self._engage_height
 
     def _engage(self, model: mujoco.MjModel, data: mujoco.MjData, q_rz: float) -> None:
@@ -590,5 +604,5 @@ class NutThread:
             "nut_offset_at_engage_m": s.offset_at_engage_m,
             "nut_height_at_engage_m": s.height_at_engage_m,  # its lower face above the stud tip then
             "nut_squared": s.squared,                     # 0..1: how far the locks squared it since the catch
-            "nut_in_catch_window": self.coaxial_on_tip(),  # would catch if turned (offset, tilt, touching the tooth)
+            "nut_in_catch_window": self.in_catch_window(),  # would catch if turned (offset, tilt, touching the tooth)
         }

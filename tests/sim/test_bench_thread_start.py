@@ -313,14 +313,14 @@ def _rest_height_on_the_lead_in_m(cfg=CFG) -> float:
     the 90 deg countersink (dr/dz = 1), so the gap between the two surfaces is least at the
     countersink's inner rim, the crest at D1, which rests on the cone where its radius is D1 / 2.
     The rim is c = (d_a - D1) / 2 above the face."""
+    from sim.threading import rest_below_tip_m
+
     st, nut = cfg["board"]["stud"], cfg["parts"]["nut"]
     lo = lambda t: t["nominal_m"] + (t["lower_um"] + t["upper_um"]) / 2.0 * 1e-6  # noqa: E731  zone centre
     d = lo(cfg["tolerances"]["stud_major_diameter"])
     d1 = lo(cfg["tolerances"]["nut_minor_diameter"])
-    r_tip = st["tip_diameter_m"] / 2.0
-    slope = (d / 2.0 - r_tip) / st["tip_chamfer_m"]
-    c = (nut["countersink_diameter_m"] - d1) / 2.0
-    return -st["lip_height_m"] - (d1 / 2.0 - r_tip) / slope - c
+    return rest_below_tip_m(d, d1, st["tip_diameter_m"], st["lip_height_m"], st["tip_chamfer_m"],
+                            nut["countersink_diameter_m"])
 
 
 def _turn_held_at(lift_m: float, turns: float, threading: dict | None = None, start_rad: float = math.radians(90.0)):

@@ -606,7 +606,7 @@ def test_countersunk_nut_centres_itself_on_the_lead_in(offset_mm):
     capture = (CFG["parts"]["nut"]["countersink_diameter_m"] - CFG["board"]["stud"]["tip_diameter_m"]) / 2.0
     if offset_mm * 1e-3 < capture:
         assert th.state.offset_m < 0.05e-3 and th.state.height_above_tip_m < -1.0e-3, th.state
-        assert th.coaxial_on_tip()
+        assert th.in_catch_window()
     else:
         assert th.state.offset_m > capture - 0.05e-3 and th.state.height_above_tip_m > -0.1e-3, th.state
     assert s.warnings() == [0] * len(s.warnings())
