@@ -7,6 +7,10 @@ setting of the part's finger pair (board.yaml ``friction.finger_<part>.solimp``,
 through the cell's ``board`` key), how deep the pads sink at the 40 N grip and what a 20 N push
 along the pad normal does to the held part: the sweep tables in docs/bench-tests.md come from
 it. ``tests/sim/test_bench_grasp.py`` asserts the shipped settings with the same functions.
+
+``python -m sim.grasp_bench release [--offsets-mm ...] [--speeds-mps ...]`` lets the nut go over
+the stud by opening the fingers (``release_over_stud``) and prints whether it hung, for each
+offset along the closing axis and opening speed: the sweep in docs/bench-tests.md "Threads".
 """
 
 from __future__ import annotations
@@ -113,6 +117,73 @@ def push_along_pad_normal(hal, task: str, push_n: float = 20.0, on_steps: int = 
     return worst, moved, tilted
 
 
+def release_over_stud(e_m: float, open_speed_mps: float, drop_m: float = 0.0005, settle_s: float = 2.0,
+                      seed: int = 0) -> dict:
+    """The nut held in the cell's fingers (picked from the tray, a perfect calibration), its axis
+    ``e_m`` off the stud's along the fingers' closing axis (hand X) and its lower face ``drop_m``
+    above the stud's tip, at rest; then the fingers open at ``open_speed_mps`` (OpenGripper's port,
+    20 N). Returns, ``settle_s`` after the fingers started opening: ``hung`` (the nut still on the
+    stud's lead-in: its axis within 1.5 mm of the stud's, its lower face less than 3 mm below the
+    tip), its offset (m), height above the tip (m) and tilt (deg), and ``caught_n``: the largest
+    force a finger pressed on the nut with after the nut had left both pads, while it was still on the
+    stud's top (its axis within 4 mm of the stud's, its lower face less than 3 mm below the tip):
+    the retreating finger on the side it tips to (docs/bench-tests.md "Threads", released
+    off-centre)."""
+    hal = grasp("nut", cell={"calibration": {"perfect": True}}, seed=seed)
+    try:
+        m, d = hal.scene.model, hal.scene.data
+        th = hal.scene.board_runtime.thread
+        nut, hand = m.body("nut").id, m.body("hand").id
+        fingers = {b for b in range(m.nbody) if b in (hand, m.body("finger_left").id, m.body("finger_right").id)}
+        tip = d.site_xpos[th.tip_site].copy()
+        tcp = hal.arm.tcp_pose()
+        x = d.xmat[hand].reshape(3, 3)[:, 0].copy()
+        x[2] = 0.0
+        x /= np.linalg.norm(x)
+        th.measure(m, d)
+        shift = np.zeros(3)
+        shift[:2] = tip[:2] + e_m * x[:2] - d.xpos[nut][:2]
+        shift[2] = drop_m - th.state.height_above_tip_m
+        at = tcp.position + shift
+        hal.arm.move_linear(Pose(at + [0.0, 0.0, 0.03], tcp.rotation), 0.1, 0.5)
+        run_until_stopped(hal, hal.arm)
+        hal.arm.move_linear(Pose(at, tcp.rotation), 0.02, 0.5)
+        run_until_stopped(hal, hal.arm)
+        for _ in range(250):
+            hal.step()
+
+        f6 = np.zeros(6)
+
+        def finger_force() -> float | None:
+            """The largest normal force of a hand-nut contact now (N), None without one."""
+            out = None
+            for i in range(d.ncon):
+                c = d.contact[i]
+                b1, b2 = int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])
+                if (b1 == nut and b2 in fingers) or (b2 == nut and b1 in fingers):
+                    mujoco.mj_contactForce(m, d, i, f6)
+                    out = max(out or 0.0, float(f6[0]))
+            return out
+
+        hal.gripper.move_to(hal.gripper.max_width_m(), open_speed_mps, 20.0)
+        left, caught_n = False, 0.0
+        for _ in range(int(round(settle_s / hal.clock.period_s))):
+            hal.step()
+            f = finger_force()
+            if left and f is not None:   # on the stud still, not a nut that fell against a finger
+                th.measure(m, d)
+                if th.state.offset_m < 4e-3 and th.state.height_above_tip_m > -3e-3:
+                    caught_n = max(caught_n, f)
+            left = left or f is None
+        th.measure(m, d)
+        st = th.state
+        return {"hung": bool(st.offset_m < 1.5e-3 and st.height_above_tip_m > -3e-3), "offset_m": float(st.offset_m),
+                "height_above_tip_m": float(st.height_above_tip_m), "tilt_deg": math.degrees(st.tilt_rad),
+                "caught_n": caught_n}
+    finally:
+        hal.close()
+
+
 def _solimp(text: str) -> list[float]:
     try:
         values = [float(x) for x in text.split(",")]
@@ -123,7 +194,30 @@ def _solimp(text: str) -> list[float]:
     return values
 
 
+def release_main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sim.grasp_bench release",
+                                 description="the nut let go over the stud, off its axis along the closing axis, "
+                                             "by fingers opening at each speed (release_over_stud)")
+    ap.add_argument("--offsets-mm", type=float, nargs="+", default=[1.2, 1.6, 2.0, 2.4, 2.8])
+    ap.add_argument("--speeds-mps", type=float, nargs="+", default=[0.02, 0.05, 0.10, 0.15])
+    ap.add_argument("--drop-mm", type=float, default=0.5)
+    args = ap.parse_args(argv)
+    print("| opening speed | offset | hung? | then: offset, below the tip, tilt | finger's push after the let-go |")
+    print("| ---: | ---: | --- | --- | ---: |")
+    for v in args.speeds_mps:
+        for e in args.offsets_mm:
+            r = release_over_stud(e * 1e-3, v, args.drop_mm * 1e-3)
+            print(f"| {v:.2f} m/s | {e:.1f} mm | {'hung' if r['hung'] else 'fell'} | {r['offset_m'] * 1e3:.2f} mm, "
+                  f"{-r['height_above_tip_m'] * 1e3:.2f} mm, {r['tilt_deg']:.1f} deg | {r['caught_n']:.2f} N |", flush=True)
+    return 0
+
+
 def main(argv: Optional[list[str]] = None) -> int:
+    import sys
+
+    argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "release":
+        return release_main(argv[1:])
     ap = argparse.ArgumentParser(prog="python -m sim.grasp_bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("task", choices=sorted(PICK))
     ap.add_argument("--solimp", nargs="*", type=_solimp, default=[], metavar="DMIN,DMAX,WIDTH",

@@ -193,6 +193,50 @@ def test_a_nut_released_beyond_the_countersink_falls_off_the_stud(d_a_m, directi
     assert not engaged
 
 
+def finger_catch_speed_mps(e_m: float, drop_m: float = 0.0005, d_a_m: float = D_A_M) -> float:
+    """Hand calculation: how fast the fingers may open and still catch a nut that tips off the
+    stud's tip. Let go square e beyond e*, the nut falls drop_m and lands on the lip where its
+    countersink's rim (radius d_a / 2 about its axis) crosses the lip (radius d_tip / 2 about the
+    stud's), on a line a from its axis: a = e - (r_tip^2 - (d_a/2)^2 + e^2) / (2 e). Landing at
+    v0 = sqrt(2 g drop), a plastic impact about that line starts it tipping at
+    omega = v0 a / (k^2 + a^2 + c^2) (k^2 = I / m about a diameter, c the centre of mass's height
+    above the lower face), its top edge (m_h above the lower face) swinging outwards at
+    omega * m_h, towards the finger on that side. A finger that opens (each at half the gripper's
+    speed) slower than that is still there to push the top back; a faster one is gone."""
+    nut = CFG["parts"]["nut"]
+    m_h = nut["height_m"]
+    r_tip, big = STUD["tip_diameter_m"] / 2.0, d_a_m / 2.0
+    a = e_m - (r_tip ** 2 - big ** 2 + e_m ** 2) / (2.0 * e_m)
+    # a ring with a bore, about a diameter, the flats' circle for its outside: k^2 = (R_o^2 + R_i^2) / 4
+    # + h^2 / 12 = 37.3 mm^2 (the model's hexagon, corners included: 39.6 mm^2)
+    r_o, r_i = nut["across_flats_m"] / 2.0, nut["bore_diameter_m"] / 2.0
+    k2 = (r_o ** 2 + r_i ** 2) / 4.0 + m_h ** 2 / 12.0
+    c = m_h / 2.0
+    omega = math.sqrt(2.0 * 9.81 * drop_m) * a / (k2 + a ** 2 + c ** 2)   # the mass cancels
+    return 2.0 * omega * m_h
+
+
+@pytest.mark.parametrize("open_speed_mps, hangs", [(0.05, True), (0.15, False)])
+def test_a_nut_let_go_beyond_the_countersink_hangs_if_the_fingers_open_slowly_enough_to_catch_it(open_speed_mps, hangs):
+    """The cell's own hand lets go of the nut 2 mm off the stud's axis along the closing axis, 0.5
+    mm above the tip: beyond e* = 1.35 mm, where a nut let go at rest falls (the test above). At
+    OpenGripper's 0.05 m/s the finger on the side it tips to pushes it back and it hangs cocked on
+    the lead-in, as in the paper's trials ("hangs off-centre and tilted"); at 0.15 m/s (the
+    gripper's fastest) the finger is gone and it falls. The hand calculation's bound lies between."""
+    from sim.grasp_bench import release_over_stud
+
+    e = 0.002
+    assert e > e_hang_m(D_A_M) + 0.0005
+    bound = finger_catch_speed_mps(e)
+    assert 0.05 < bound < 0.15, bound   # 0.111 m/s on the nominal nut (omega 5.5 rad/s)
+    r = release_over_stud(e, open_speed_mps)
+    if hangs:
+        assert r["hung"] and r["caught_n"] > 0.05, r      # more than half the nut's weight (0.11 N)
+        assert r["tilt_deg"] > 5.0, r                       # cocked (17.6 deg measured)
+    else:
+        assert not r["hung"] and r["caught_n"] < 0.05, r   # no finger pushed it back (0.00 N measured)
+
+
 def _turn_cocked(tilt_rad: float, turns: float, start_rad: float = math.radians(90.0),
                  threading: dict | None = None):
     """The nut on the lead-in, held cocked by ``tilt_rad`` about its x axis and turned clockwise
