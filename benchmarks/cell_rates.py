@@ -13,10 +13,12 @@ and along the fingers' closing axis the pick does not cancel an error, docs/tree
 processing did together: the error of that locator's result against the true feature (base
 frame, recorded per trial since 2026-12-25 as ``summary.located``, ``SimHAL.located_error``),
 its first result in the trial; ``--minus NODE2`` subtracts another locator's error (the shaft
-located against the part located: where the part ends up over its target). Run by hand:
+located against the part located: where the part ends up over its target); ``--minus-only y``
+subtracts only its base y error, since fingers closing along x centre the part along x and
+cancel that component of its located error. Run by hand:
 
     .venv/bin/python benchmarks/cell_rates.py RUNDIR/bearing [RUNDIR/pulley ...] [--edges 0.5 1 1.5 2] [--component xy|x|y]
-    .venv/bin/python benchmarks/cell_rates.py RUNDIR/pulley --located locate_shaft [--minus locate_pulley] [--component x]
+    .venv/bin/python benchmarks/cell_rates.py RUNDIR/pulley --located locate_shaft [--minus locate_pulley [--minus-only y]] [--component x]
 
 A benchmark of recorded data: it measures, it asserts nothing. Trials without a recorded
 calibration (run before 2026-12-25), or whose camera did not apply it (the ideal camera), are
@@ -51,10 +53,11 @@ def lateral_mm(calibration: dict, component: str = "xy") -> float | None:
     return math.hypot(float(t[0]), float(t[1]))
 
 
-def located_mm(summary: dict, node: str, minus: str | None = None, component: str = "xy") -> float | None:
+def located_mm(summary: dict, node: str, minus: str | None = None, component: str = "xy",
+               minus_only: str | None = None) -> float | None:
     """The first located error of ``node`` (its name or path) in a trial's summary, less that of
-    ``minus`` if given, in mm: its size in base XY, or its base x or y component (signed); None if
-    not recorded."""
+    ``minus`` if given (only its base x or y component with ``minus_only``), in mm: its size in
+    base XY, or its base x or y component (signed); None if not recorded."""
     def first(name: str):
         for rec in summary.get("located") or []:
             if rec.get("node") == name or str(rec.get("node", "")).rsplit("/", 1)[-1] == name:
@@ -68,13 +71,13 @@ def located_mm(summary: dict, node: str, minus: str | None = None, component: st
         o = first(minus)
         if o is None:
             return None
-        e = [e[0] - o[0], e[1] - o[1]]
+        e = [e[0] - (o[0] if minus_only in (None, "x") else 0.0), e[1] - (o[1] if minus_only in (None, "y") else 0.0)]
     e = [1e3 * v for v in e]
     return e[0] if component == "x" else e[1] if component == "y" else math.hypot(*e)
 
 
-def trials(folder: str, component: str = "xy", located: str | None = None,
-           minus: str | None = None) -> tuple[list[tuple[float | None, bool, str | None]], set]:
+def trials(folder: str, component: str = "xy", located: str | None = None, minus: str | None = None,
+           minus_only: str | None = None) -> tuple[list[tuple[float | None, bool, str | None]], set]:
     """(lateral error mm or None, assembled, failure mode) per trial of one tree's folder, and the
     set of calibration seeds the trials ran on. With ``located``: that locator's error instead of
     the cell's hand-eye error."""
@@ -88,7 +91,7 @@ def trials(folder: str, component: str = "xy", located: str | None = None,
             cal = None   # the ideal camera: the hand-eye error never acted
         if cal:
             seeds.add(cal.get("seed"))
-        err = located_mm(s, located, minus, component) if located else lateral_mm(cal, component)
+        err = located_mm(s, located, minus, component, minus_only) if located else lateral_mm(cal, component)
         out.append((err, bool(s.get("success_predicate")), s.get("failure_mode")))
     return out, seeds
 
@@ -107,10 +110,10 @@ def _rate(k: int, n: int) -> str:
 
 
 def table(folder: str, edges: list[float], component: str = "xy", located: str | None = None,
-          minus: str | None = None) -> list[str]:
-    rows, seeds = trials(folder, component, located, minus)
+          minus: str | None = None, minus_only: str | None = None) -> list[str]:
+    rows, seeds = trials(folder, component, located, minus, minus_only)
     if located:
-        name = located + (f" minus {minus}" if minus else "")
+        name = located + (f" minus {minus}" + (f" (its {minus_only} only)" if minus_only else "") if minus else "")
         what = {"xy": f"{name}'s error in base XY", "x": f"{name}'s error along base x (signed)",
                 "y": f"{name}'s error along base y (signed)"}[component]
     else:
@@ -153,9 +156,14 @@ def main(argv=None) -> int:
                     help="split by this locator's located error against the truth instead (its name, e.g. locate_shaft)")
     ap.add_argument("--minus", metavar="NODE", default=None,
                     help="with --located: less this locator's error (e.g. locate_pulley)")
+    ap.add_argument("--minus-only", choices=("x", "y"), default=None,
+                    help="with --minus: subtract only that base axis's component (the axis the fingers do not "
+                         "centre the part along: y for the paper's picks, which close along x)")
     args = ap.parse_args(argv)
     if args.minus and not args.located:
         ap.error("--minus needs --located")
+    if args.minus_only and not args.minus:
+        ap.error("--minus-only needs --minus")
     if args.edges is None:
         args.edges = [0.5, 1.0, 1.5, 2.0] if args.component == "xy" else [-1.5, -0.5, 0.5, 1.5]
     edges = sorted(args.edges)
@@ -166,7 +174,7 @@ def main(argv=None) -> int:
             print(f"cell_rates: no trial summaries in {folder} (expected {folder}/seed_*/summary.json)",
                   file=sys.stderr)
             return 2
-        print("\n".join(table(folder, edges, args.component, args.located, args.minus)))
+        print("\n".join(table(folder, edges, args.component, args.located, args.minus, args.minus_only)))
         print()
     return 0
 

@@ -425,8 +425,15 @@ def test_cell_rates_splits_trials_by_their_cells_calibration_error(tmp_path, cap
                           "--edges", "1"]) == 0
     out = capsys.readouterr().out   # 0.1 and 1.5 mm apart; trial 3 has no pulley: not recorded
     assert "| 0 to 1 mm | 1 | 1/1" in out and "| >= 1 mm | 1 | 1/1" in out and "| not recorded | 3 |" in out, out
+    # only the pulley's y subtracted: trial 1 (0.2, 0) -> 0.2 mm; trial 2 (-0.9, 0) -> 0.9 mm
+    assert bench["main"]([str(tmp_path / "bearing"), "--located", "locate_shaft", "--minus", "locate_pulley",
+                          "--minus-only", "y", "--edges", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "(its y only)" in out and "| 0 to 0.5 mm | 1 | 1/1" in out and "| >= 0.5 mm | 1 | 1/1" in out, out
     with pytest.raises(SystemExit):
         bench["main"]([str(tmp_path / "bearing"), "--minus", "locate_pulley"])
+    with pytest.raises(SystemExit):
+        bench["main"]([str(tmp_path / "bearing"), "--located", "locate_shaft", "--minus-only", "y"])
     capsys.readouterr()
     # trials sharing one cell (cells/sim.yaml) are flagged; the ideal camera's are not recorded
     for seed in (6, 7):
