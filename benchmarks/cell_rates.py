@@ -60,7 +60,7 @@ def located_mm(summary: dict, node: str, minus: str | None = None, component: st
     base XY, or its base x or y component (signed); None if not recorded."""
     def first(name: str):
         for rec in summary.get("located") or []:
-            if rec.get("node") == name or str(rec.get("node", "")).rsplit("/", 1)[-1] == name:
+            if "dx_m" in rec and (rec.get("node") == name or str(rec.get("node", "")).rsplit("/", 1)[-1] == name):
                 return [float(rec["dx_m"]), float(rec["dy_m"])]
         return None
 

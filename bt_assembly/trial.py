@@ -154,10 +154,14 @@ def _located_errors(ex: Executive, hal) -> Optional[list]:
     out: list = []
 
     def listener(event) -> None:
-        if event.kind == LOCATED_EVENT:
+        if event.kind != LOCATED_EVENT:
+            return
+        try:   # a report, called from inside the locator's tick: it must never fail the node
             err = measure(event.data["position"])
-            if err is not None:
-                out.append({"node": event.node, "time_s": round(event.time_s, 3), **err})
+        except Exception as exc:  # noqa: BLE001
+            err = {"error": f"{type(exc).__name__}: {exc}"}
+        if err is not None:
+            out.append({"node": event.node, "time_s": round(event.time_s, 3), **err})
 
     ex.add_listener(listener)
     return out

@@ -279,7 +279,7 @@ def _located_record(summary: dict) -> dict:
     out: dict = {}
     for rec in summary.get("located") or []:
         name = str(rec.get("node", "")).rsplit("/", 1)[-1]
-        if name and name not in out:
+        if name and name not in out and "dx_m" in rec:   # (a record with "error": the measure failed)
             out[name] = {"feature": rec.get("feature"), "dx_mm": round(1e3 * float(rec["dx_m"]), 3),
                          "dy_mm": round(1e3 * float(rec["dy_m"]), 3), "xy_mm": round(1e3 * float(rec["xy_m"]), 3)}
     return {"located": out} if out else {}

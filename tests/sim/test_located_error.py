@@ -85,3 +85,21 @@ def test_each_locator_records_its_error_and_a_hand_eye_error_shows_in_it(tmp_pat
         # cell puts 2 mm back (measured -2.004 and -2.009 mm)
         assert runs["x2mm"][node]["dx_m"] - runs["ideal"][node]["dx_m"] == pytest.approx(-0.002, abs=0.0003)
         assert abs(runs["x2mm"][node]["dy_m"] - runs["ideal"][node]["dy_m"]) < 0.0003
+
+
+def test_a_failing_measure_is_recorded_and_never_fails_the_locator(tmp_path, monkeypatch):
+    """The report is measured from inside the locator's tick (its event): a measure that raises
+    is kept as an error in the record, and the trial goes on as without it."""
+    from sim.hal import SimHAL
+
+    from bt_assembly.trial import run_trial
+
+    def broken(self, position):
+        raise RuntimeError("no truth today")
+
+    monkeypatch.setattr(SimHAL, "located_error", broken)
+    tree = tmp_path / "locate_hole.yaml"
+    tree.write_text(LOCATE_HOLE)
+    trial = run_trial(tree, "sim", _cell(tmp_path, IDEAL), seed=41)
+    assert trial.summary["outcome"] == "unverified", trial.summary["message"]
+    assert [r["error"] for r in trial.summary["located"]] == ["RuntimeError: no truth today"] * 2
