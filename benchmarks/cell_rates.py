@@ -15,10 +15,14 @@ frame, recorded per trial since 2026-12-25 as ``summary.located``, ``SimHAL.loca
 its first result in the trial; ``--minus NODE2`` subtracts another locator's error (the shaft
 located against the part located: where the part ends up over its target); ``--minus-only y``
 subtracts only its base y error, since fingers closing along x centre the part along x and
-cancel that component of its located error. Run by hand:
+cancel that component of its located error. ``--at-guard NODE`` splits by where the part really
+was against its feature the first time a guard stopped that action (``summary.at_guards``,
+``SimHAL.alignment``; ``touch``: how far off the part arrived, the located error and the arm's
+own calibration errors together). Run by hand:
 
     .venv/bin/python benchmarks/cell_rates.py RUNDIR/bearing [RUNDIR/pulley ...] [--edges 0.5 1 1.5 2] [--component xy|x|y]
     .venv/bin/python benchmarks/cell_rates.py RUNDIR/pulley --located locate_shaft [--minus locate_pulley [--minus-only y]] [--component x]
+    .venv/bin/python benchmarks/cell_rates.py RUNDIR/pulley --at-guard touch [--component x]
 
 A benchmark of recorded data: it measures, it asserts nothing. Trials without a recorded
 calibration (run before 2026-12-25), or whose camera did not apply it (the ideal camera), are
@@ -76,8 +80,19 @@ def located_mm(summary: dict, node: str, minus: str | None = None, component: st
     return e[0] if component == "x" else e[1] if component == "y" else math.hypot(*e)
 
 
+def at_guard_mm(summary: dict, node: str, component: str = "xy") -> float | None:
+    """Where the part was against its feature (``summary.at_guards``, SimHAL.alignment) the first
+    time a guard stopped ``node`` (its name or path), in mm: the offset's size, or its base x or y
+    component; None if not recorded."""
+    for rec in summary.get("at_guards") or []:
+        if "dx_m" in rec and (rec.get("node") == node or str(rec.get("node", "")).rsplit("/", 1)[-1] == node):
+            e = [1e3 * float(rec["dx_m"]), 1e3 * float(rec["dy_m"])]
+            return e[0] if component == "x" else e[1] if component == "y" else math.hypot(*e)
+    return None
+
+
 def trials(folder: str, component: str = "xy", located: str | None = None, minus: str | None = None,
-           minus_only: str | None = None) -> tuple[list[tuple[float | None, bool, str | None]], set]:
+           minus_only: str | None = None, at_guard: str | None = None) -> tuple[list[tuple[float | None, bool, str | None]], set]:
     """(lateral error mm or None, assembled, failure mode) per trial of one tree's folder, and the
     set of calibration seeds the trials ran on. With ``located``: that locator's error instead of
     the cell's hand-eye error."""
@@ -91,7 +106,12 @@ def trials(folder: str, component: str = "xy", located: str | None = None, minus
             cal = None   # the ideal camera: the hand-eye error never acted
         if cal:
             seeds.add(cal.get("seed"))
-        err = located_mm(s, located, minus, component, minus_only) if located else lateral_mm(cal, component)
+        if at_guard:
+            err = at_guard_mm(s, at_guard, component)
+        elif located:
+            err = located_mm(s, located, minus, component, minus_only)
+        else:
+            err = lateral_mm(cal, component)
         out.append((err, bool(s.get("success_predicate")), s.get("failure_mode")))
     return out, seeds
 
@@ -110,9 +130,14 @@ def _rate(k: int, n: int) -> str:
 
 
 def table(folder: str, edges: list[float], component: str = "xy", located: str | None = None,
-          minus: str | None = None, minus_only: str | None = None) -> list[str]:
-    rows, seeds = trials(folder, component, located, minus, minus_only)
-    if located:
+          minus: str | None = None, minus_only: str | None = None, at_guard: str | None = None) -> list[str]:
+    rows, seeds = trials(folder, component, located, minus, minus_only, at_guard)
+    if at_guard:
+        what = {"xy": f"the part's offset from its feature when {at_guard} tripped",
+                "x": f"the part's offset along base x when {at_guard} tripped (signed)",
+                "y": f"the part's offset along base y when {at_guard} tripped (signed)"}[component]
+        located = at_guard   # (the header below: a recorded error, not a cell)
+    elif located:
         name = located + (f" minus {minus}" + (f" (its {minus_only} only)" if minus_only else "") if minus else "")
         what = {"xy": f"{name}'s error in base XY", "x": f"{name}'s error along base x (signed)",
                 "y": f"{name}'s error along base y (signed)"}[component]
@@ -159,7 +184,12 @@ def main(argv=None) -> int:
     ap.add_argument("--minus-only", choices=("x", "y"), default=None,
                     help="with --minus: subtract only that base axis's component (the axis the fingers do not "
                          "centre the part along: y for the paper's picks, which close along x)")
+    ap.add_argument("--at-guard", metavar="NODE", default=None,
+                    help="split by where the part was against its feature when a guard first stopped this action "
+                         "(e.g. touch: how far off the part arrived; summary.at_guards)")
     args = ap.parse_args(argv)
+    if args.at_guard and args.located:
+        ap.error("--at-guard and --located are two different splits: give one")
     if args.minus and not args.located:
         ap.error("--minus needs --located")
     if args.minus_only and not args.minus:
@@ -174,7 +204,8 @@ def main(argv=None) -> int:
             print(f"cell_rates: no trial summaries in {folder} (expected {folder}/seed_*/summary.json)",
                   file=sys.stderr)
             return 2
-        print("\n".join(table(folder, edges, args.component, args.located, args.minus, args.minus_only)))
+        print("\n".join(table(folder, edges, args.component, args.located, args.minus, args.minus_only,
+                               args.at_guard)))
         print()
     return 0
 

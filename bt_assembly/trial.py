@@ -109,6 +109,7 @@ def run_trial(tree_path: Path, hal_kind: str = "sim", cell_path: Optional[Path] 
     if recorder:
         ex.add_listener(recorder.on_event)
     located = _located_errors(ex, hal)
+    at_guards = _alignment_at_guards(ex, hal)
     summary = base_summary(tree, seed, {"sets": list(sets), "cell": str(cell_path), "period_s": period}, hal.name)
     try:
         result = ex.run()
@@ -134,6 +135,8 @@ def run_trial(tree_path: Path, hal_kind: str = "sim", cell_path: Optional[Path] 
         summary["failure_mode_let_go"] = let_go.get("failure_mode") or "success"
     if located is not None:
         summary["located"] = located
+    if at_guards is not None:
+        summary["at_guards"] = at_guards
     summary["cpu_s"] = round(time.process_time() - cpu0, 2)  # this process, all its threads
     if recorder:
         recorder.write_summary(summary)
@@ -162,6 +165,34 @@ def _located_errors(ex: Executive, hal) -> Optional[list]:
             err = {"error": f"{type(exc).__name__}: {exc}"}
         if err is not None:
             out.append({"node": event.node, "time_s": round(event.time_s, 3), **err})
+
+    ex.add_listener(listener)
+    return out
+
+
+AT_GUARDS_MAX = 50  # guard trips whose part alignment a trial keeps (the first ones: the touch)
+
+
+def _alignment_at_guards(ex: Executive, hal) -> Optional[list]:
+    """On a HAL that knows the truth (the simulated cell's ``alignment``), where the task's part
+    was against its feature each time a guard stopped an action (the touch of an insertion: how
+    far off the part arrived), the first ``AT_GUARDS_MAX`` trips: {"node", "guard", "time_s", and
+    the part's dx/dy/xy/dz offset in metres and tilt in degrees}. None without it (the real cell)."""
+    measure = getattr(getattr(hal, "inner", hal), "alignment", None)
+    if measure is None:
+        return None
+    out: list = []
+
+    def listener(event) -> None:
+        if event.kind != "guard" or len(out) >= AT_GUARDS_MAX:
+            return
+        try:   # a report, called from inside the action's tick: it must never fail the node
+            a = measure()
+        except Exception as exc:  # noqa: BLE001
+            a = {"error": f"{type(exc).__name__}: {exc}"}
+        if a is not None:
+            out.append({"node": event.node, "guard": str(event.data.get("guard", "")).rsplit("/", 1)[-1],
+                        "time_s": round(event.time_s, 3), **a})
 
     ex.add_listener(listener)
     return out

@@ -184,6 +184,24 @@ class SimHAL(HAL):
         return {"feature": feature, "dx_m": round(float(e[0]), 6), "dy_m": round(float(e[1]), 6),
                 "dz_m": round(float(e[2]), 6), "xy_m": round(float(np.hypot(e[0], e[1])), 6)}
 
+    def alignment(self) -> Optional[dict]:
+        """Where the task's part is now against the feature it goes on (extra, for the trial's
+        report; behaviours never call this): its axis's offset from the feature's axis at the part's
+        origin, base frame, and its tilt from it. For the bearing the hole, the pulley the shaft,
+        the nut the stud. {"part", "dx_m", "dy_m", "xy_m", "dz_m" (the origin's height above the
+        seat: the plate top, the shaft's base, the washer), "tilt_deg"}, or None without a board."""
+        rt = self.scene.board_runtime
+        if rt is None or self.task not in rt.body:
+            return None
+        obs = rt.observe(self.scene.model, self.scene.data, self.task)
+        rel = obs.seat_rotation.T @ (obs.position - obs.seat_position)
+        lateral = obs.seat_rotation @ np.array([rel[0], rel[1], 0.0])
+        c = float(np.clip(obs.rotation[:, 2] @ obs.seat_rotation[:, 2], -1.0, 1.0))
+        tilt = float(np.degrees(np.arccos(abs(c)))) if self.task == "nut" else float(np.degrees(np.arccos(c)))
+        return {"part": self.task, "dx_m": round(float(lateral[0]), 6), "dy_m": round(float(lateral[1]), 6),
+                "xy_m": round(float(np.hypot(rel[0], rel[1])), 6), "dz_m": round(float(rel[2]), 6),
+                "tilt_deg": round(tilt, 3)}
+
     def warnings(self) -> dict[str, int]:
         """MuJoCo warning counters since the start (extra, for tests)."""
         return {mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(self.scene.data.warning)

@@ -434,6 +434,19 @@ def test_cell_rates_splits_trials_by_their_cells_calibration_error(tmp_path, cap
         bench["main"]([str(tmp_path / "bearing"), "--minus", "locate_pulley"])
     with pytest.raises(SystemExit):
         bench["main"]([str(tmp_path / "bearing"), "--located", "locate_shaft", "--minus-only", "y"])
+    # by where the part was when the touch tripped: trial 1 at 0.3 mm, trial 2 at 1.6 mm
+    for seed, (dx, dy) in ((1, (0.0003, 0.0)), (2, (-0.0016, 0.0))):
+        path = tmp_path / "bearing" / f"seed_{seed}" / "summary.json"
+        s = json.loads(path.read_text())
+        s["at_guards"] = [{"node": "pulley/insert/touch", "guard": "contact", "dx_m": dx, "dy_m": dy},
+                          {"node": "pulley/insert/spiral", "guard": "spiral_forces", "dx_m": 0.01, "dy_m": 0.0}]
+        path.write_text(json.dumps(s))
+    assert bench["main"]([str(tmp_path / "bearing"), "--at-guard", "touch", "--edges", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "when touch tripped" in out and "| 0 to 1 mm | 1 | 1/1" in out and "| >= 1 mm | 1 | 1/1" in out, out
+    assert "| not recorded | 3 |" in out, out
+    with pytest.raises(SystemExit):
+        bench["main"]([str(tmp_path / "bearing"), "--at-guard", "touch", "--located", "locate_shaft"])
     capsys.readouterr()
     # trials sharing one cell (cells/sim.yaml) are flagged; the ideal camera's are not recorded
     for seed in (6, 7):

@@ -103,3 +103,57 @@ def test_a_failing_measure_is_recorded_and_never_fails_the_locator(tmp_path, mon
     trial = run_trial(tree, "sim", _cell(tmp_path, IDEAL), seed=41)
     assert trial.summary["outcome"] == "unverified", trial.summary["message"]
     assert [r["error"] for r in trial.summary["located"]] == ["RuntimeError: no truth today"] * 2
+
+
+def test_alignment_is_the_parts_axis_against_its_features():
+    """``SimHAL.alignment``: the task's part against the feature it goes on, base frame: in the
+    tray, the bearing is as far from the hole as the board's truth puts the two apart."""
+    from sim.hal import SimHAL
+
+    hal = SimHAL(task="bearing", seed=5)
+    try:
+        truth = hal.scene.board_info.truth
+        a = hal.alignment()
+        want = truth["bearing"].position[:2] - truth["hole"].position[:2]
+        assert a["part"] == "bearing"
+        assert (a["dx_m"], a["dy_m"]) == pytest.approx(tuple(want), abs=2e-4)
+        assert a["xy_m"] == pytest.approx(float(np.hypot(*want)), abs=2e-4) and a["tilt_deg"] < 1.0
+    finally:
+        hal.close()
+
+
+def test_guard_trips_record_the_alignment_the_first_fifty_and_errors_never_fail_the_action():
+    from bt_assembly.behaviour import Event
+    from bt_assembly.trial import AT_GUARDS_MAX, _alignment_at_guards
+
+    class _Ex:
+        def __init__(self):
+            self.listeners = []
+
+        def add_listener(self, fn):
+            self.listeners.append(fn)
+
+    calls = iter([{"part": "pulley", "dx_m": 0.001, "dy_m": 0.0, "xy_m": 0.001, "dz_m": 0.05, "tilt_deg": 0.1}]
+                 + [RuntimeError("gone")] + [{"part": "pulley", "xy_m": 0.0}] * 100)
+
+    class _Hal:
+        def alignment(self):
+            c = next(calls)
+            if isinstance(c, Exception):
+                raise c
+            return c
+
+    class _Wrapped:   # as under the safety layer
+        inner = _Hal()
+
+    ex = _Ex()
+    out = _alignment_at_guards(ex, _Wrapped())
+    (listen,) = ex.listeners
+    listen(Event(1.0, "status", "p/insert/touch", {}))   # not a trip: nothing
+    for k in range(AT_GUARDS_MAX + 10):
+        listen(Event(2.0 + k, "guard", "p/insert/touch", {"guard": "p/insert/touch/contact"}))
+    assert len(out) == AT_GUARDS_MAX
+    assert out[0] == {"node": "p/insert/touch", "guard": "contact", "time_s": 2.0, "part": "pulley", "dx_m": 0.001,
+                      "dy_m": 0.0, "xy_m": 0.001, "dz_m": 0.05, "tilt_deg": 0.1}
+    assert out[1]["error"] == "RuntimeError: gone"
+    assert _alignment_at_guards(_Ex(), object()) is None   # the real cell: no truth, no record
