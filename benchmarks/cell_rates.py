@@ -136,7 +136,6 @@ def table(folder: str, edges: list[float], component: str = "xy", located: str |
         what = {"xy": f"the part's offset from its feature when {at_guard} tripped",
                 "x": f"the part's offset along base x when {at_guard} tripped (signed)",
                 "y": f"the part's offset along base y when {at_guard} tripped (signed)"}[component]
-        located = at_guard   # (the header below: a recorded error, not a cell)
     elif located:
         name = located + (f" minus {minus}" + (f" (its {minus_only} only)" if minus_only else "") if minus else "")
         what = {"xy": f"{name}'s error in base XY", "x": f"{name}'s error along base x (signed)",
@@ -146,11 +145,12 @@ def table(folder: str, edges: list[float], component: str = "xy", located: str |
                 "y": "hand-eye error along camera y (signed)"}[component]
     bounds = [0.0 if component == "xy" else -math.inf, *edges, math.inf]
     rec = [(lat, ok) for lat, ok, _ in rows if lat is not None]
-    recorded = "with a recorded located error" if located else "with a recorded cell"
+    recorded = ("with a recorded offset" if at_guard else "with a recorded located error" if located
+                else "with a recorded cell")
     lines = [f"{folder}: {len(rows)} trials, all: {_rate(sum(ok for _, ok, _ in rows), len(rows))}; "
              f"{recorded}: {_rate(sum(ok for _, ok in rec), len(rec))}, on {len(seeds)} cells"]
     # (a located error differs trial to trial even on one cell: the camera's noise, the board's place)
-    if not located and len(rec) > 1 and len(seeds) < len(rec):
+    if not (located or at_guard) and len(rec) > 1 and len(seeds) < len(rec):
         lines.append(f"warning: {len(rec)} trials on {len(seeds)} cells: trials that share a cell share its "
                      f"errors (calibration seed: trial, cells/sim-cells.yaml, gives each its own)")
     lines += [f"| {what} | trials | assembled (Wilson 95 %) | failure modes |",

@@ -443,7 +443,7 @@ def test_cell_rates_splits_trials_by_their_cells_calibration_error(tmp_path, cap
         path.write_text(json.dumps(s))
     assert bench["main"]([str(tmp_path / "bearing"), "--at-guard", "touch", "--edges", "1"]) == 0
     out = capsys.readouterr().out
-    assert "when touch tripped" in out and "| 0 to 1 mm | 1 | 1/1" in out and "| >= 1 mm | 1 | 1/1" in out, out
+    assert "when touch tripped" in out and "with a recorded offset: 2/2" in out and "| 0 to 1 mm | 1 | 1/1" in out and "| >= 1 mm | 1 | 1/1" in out, out
     assert "| not recorded | 3 |" in out, out
     with pytest.raises(SystemExit):
         bench["main"]([str(tmp_path / "bearing"), "--at-guard", "touch", "--located", "locate_shaft"])
