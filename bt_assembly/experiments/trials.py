@@ -145,7 +145,10 @@ def _crash_hook(seed: int) -> None:
         if target != seed:
             continue
         if crash_dir:
-            Path(crash_dir, f"pid_{seed}").write_text(f"{os.getpid()}\n")
+            # written whole, then renamed: a test polling the folder never reads an empty file
+            tmp = Path(crash_dir, f".pid_{seed}.{os.getpid()}")
+            tmp.write_text(f"{os.getpid()}\n")
+            tmp.replace(Path(crash_dir, f"pid_{seed}"))
             if once == "once":
                 flag = Path(crash_dir, f"fired_{seed}")
                 if flag.exists():
